@@ -1,0 +1,87 @@
+// Simulator parameters with their defaults (SI units). The ROS node fills these from
+// config/uav_sim.yaml; the core never reads files or parameters itself.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace uav_sim {
+
+// ~1.5 kg iris-class X-frame quadrotor.
+struct VehicleParams {
+  double mass_kg = 1.5;
+  double ixx_kgm2 = 0.029;
+  double iyy_kgm2 = 0.029;
+  double izz_kgm2 = 0.055;
+  double arm_length_m = 0.25;
+  double thrust_coeff = 5.84e-6;     // k_f: thrust = k_f * w^2 [N/(rad/s)^2]
+  double moment_coeff = 0.06;        // k_m / k_f: yaw torque = moment_coeff * thrust [m]
+  double motor_tau_s = 0.03;         // first-order motor lag
+  double rotor_speed_min_radps = 100.0;
+  double rotor_speed_max_radps = 1100.0;
+  double linear_drag_coeff = 0.25;   // body drag force = -c * v [N/(m/s)]
+  double collision_radius_m = 0.3;   // sphere collision shape
+};
+
+// PX4-like cascaded controller; limits default to PX4's MPC_* parameters, then clipped by the
+// tighter action limits (DESIGN 4.3).
+struct ControllerParams {
+  double xy_vel_max_mps = 12.0;        // MPC_XY_VEL_MAX
+  double z_vel_max_up_mps = 3.0;       // MPC_Z_VEL_MAX_UP
+  double z_vel_max_down_mps = 1.5;     // MPC_Z_VEL_MAX_DN
+  double yaw_rate_max_radps = 60.0 * M_PI / 180.0;  // MPC_YAWRAUTO_MAX
+  double tilt_max_rad = 45.0 * M_PI / 180.0;
+  // Action limits of DESIGN 4.3 (|setpoint| is clipped to these).
+  double action_vx_max_mps = 3.0;
+  double action_vy_max_mps = 1.0;
+  double action_vz_max_mps = 1.0;
+  double action_yaw_rate_max_radps = 1.0;
+  // A setpoint component beyond this magnitude is absurd and the whole setpoint is rejected.
+  double absurd_setpoint_limit = 100.0;
+  double setpoint_timeout_s = 0.5;     // no valid setpoint for this long -> hold position
+};
+
+struct LidarParams {
+  double range_min_m = 0.06;
+  double range_max_m = 5.0;
+  double noise_sd_m = 0.01;
+};
+
+// DESIGN 4.4 coefficients.
+struct RewardParams {
+  double goal_reward = 1000.0;
+  double goal_radius_m = 0.3;
+  double collision_penalty = -200.0;   // per contact event
+  double crash_penalty = -200.0;       // crash or out of bounds (in addition to any event)
+  double stability_coeff = 1.0;        // lambda_s * (roll^2 + pitch^2)
+  double smoothness_coeff = 0.1;       // lambda_v * |v_t - v_{t-1}|
+  double progress_coeff = 10.0;        // k * (d_{t-1} - gamma * d_t)
+  double gamma = 0.99;
+  double crash_contact_s = 0.5;        // continuous contact this long -> crash
+  double crash_tilt_rad = 60.0 * M_PI / 180.0;
+  uint32_t t_max_steps = 600;
+};
+
+struct WorldParams {
+  double length_m = 30.0;
+  double width_m = 4.0;
+  double height_m = 5.0;
+  double start_x_m = 1.5;
+  double goal_x_m = 28.5;
+  double start_altitude_m = 1.5;
+  double obstacle_density_per_m2 = 0.05;   // static obstacles per m^2 of floor
+  int moving_obstacle_count = 6;           // dynamic layouts
+  double moving_obstacle_speed_mps = 1.0;  // dynamic layouts
+};
+
+struct SimConfig {
+  double physics_rate_hz = 400.0;
+  double control_rate_hz = 20.0;   // one step() = physics_rate_hz / control_rate_hz substeps
+  VehicleParams vehicle;
+  ControllerParams controller;
+  LidarParams lidar;
+  RewardParams reward;
+  WorldParams world;
+};
+
+}  // namespace uav_sim

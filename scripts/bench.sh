@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Runs every benchmark of the stack and prints their numbers; each figure also as a line
+#   BENCH {"name": "<component>.<figure>", "value": <number>, "unit": "<unit>"}
+# Ratios (C++ vs torch) are computed from figures measured in this same run.
+set -euo pipefail
+source "$(dirname "$0")/env.sh"
+cd "${ROOT}"
+DEVEL="${ROOT}/catkin_ws/devel"
+LOG="$(mktemp)"
+trap 'rm -f "${LOG}"' EXIT
+
+run() {  # run a benchmark pinned to one core, keep its output
+  echo "== $*"
+  taskset -c 0 "$@" 2>&1 | tee -a "${LOG}"
+}
+
+cpu="$(lscpu | sed -nE 's/^Model name: +//p' | head -1)"
+l2="$(lscpu | sed -nE 's/^L2 cache: +//p' | head -1)"
+"${PYTHON}" -c 'import json,sys; print("BENCH " + json.dumps({"name": "machine", "value": 0, "unit": "", "cpu": sys.argv[1], "l2": sys.argv[2], "cores": int(sys.argv[3])}))' \
+  "${cpu}" "${l2}" "$(nproc)"
+
+run "${DEVEL}/lib/uav_sim/bench_sim_headless"
+echo "== lockstep through ROS topics"
+bash "${ROOT}/src/uav_sim/bench/bench_lockstep.sh" 2>&1 | tee -a "${LOG}"
+run "${DEVEL}/lib/dual_memory_policy/bench_policy"
+run "${PYTHON}" -m ppo_trainer.bench_policy_torch
+
+# speedup of the C++ step over the torch step of the same model, same run
+"${PYTHON}" - "${LOG}" <<'PY'
+import json, re, sys
+figures = {}
+for line in open(sys.argv[1]):
+    m = re.match(r"^BENCH (\{.*\})\s*$", line.strip())
+    if m:
+        d = json.loads(m.group(1))
+        figures[d["name"]] = d["value"]
+for name, torch_us in sorted(figures.items()):
+    m = re.match(r"^policy\.(\w+)\.torch_step_median$", name)
+    cpp_us = figures.get(f"policy.{m.group(1)}.step_median") if m else None
+    if cpp_us:
+        ratio = torch_us / cpp_us
+        print(f"policy.{m.group(1)}: C++ {cpp_us:.1f} us vs torch {torch_us:.1f} us -> {ratio:.1f}x")
+        print("BENCH " + json.dumps({"name": f"policy.{m.group(1)}.speedup_vs_torch",
+                                     "value": round(ratio, 2), "unit": "ratio"}))
+PY

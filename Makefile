@@ -13,8 +13,9 @@ test: build
 bench: build
 	bash scripts/bench.sh
 
+EPISODES ?= 3
 fly: build
-	bash scripts/fly.sh
+	EPISODES=$(EPISODES) bash scripts/fly.sh
 
 clean:
 	rm -rf catkin_ws/build catkin_ws/devel

@@ -24,9 +24,14 @@ for t in "${ROOT}"/test/*.test; do
 done
 
 echo "== pytest"
-"${PYTHON}" -m pytest -q -p no:cacheprovider src/ppo_trainer/test \
-  --junitxml="${RESULTS}/ppo_trainer/pytest.xml"
-rc=$?
+# Python tests live beside each package's gtests as test_*.py (rostest nodes are named otherwise).
+mapfile -t pytest_dirs < <(find src -path '*/test/test_*.py' -printf '%h\n' | sort -u)
+rc=5
+if [ "${#pytest_dirs[@]}" -gt 0 ]; then
+  "${PYTHON}" -m pytest -q -p no:cacheprovider --import-mode=importlib "${pytest_dirs[@]}" \
+    --junitxml="${RESULTS}/ppo_trainer/pytest.xml"
+  rc=$?
+fi
 if [ "${rc}" -ne 0 ] && [ "${rc}" -ne 5 ]; then status=1; fi
 
 echo "== summary"

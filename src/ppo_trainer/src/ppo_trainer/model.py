@@ -1,0 +1,559 @@
+"""The policy model family of docs/model.md (DESIGN 4.5): one definition, two forms.
+
+`PolicyNet.forward` is the full-sequence form used for training (torch's own nn.LSTM and
+nn.TransformerEncoder maths, banded causal mask with episode boundaries, optional context for a
+chunk that starts mid-episode). `PolicyNet.step` is the streaming form, one observation at a
+time with the LSTM state and per-layer key/value ring buffers: the algorithm the C++ core
+mirrors. Both give the same numbers (tests/test_model.py).
+
+Run `python -m ppo_trainer.model --params` for the parameter count of every variant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any, Dict, List, Optional, Tuple
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+VARIANTS = ("mlp", "lstm", "transformer", "dual")
+FUSIONS = ("gate", "sum", "concat")
+# Columns of a replay output row (docs/weight_format.md: reference.outputs, OUT.npy).
+OUTPUT_COLUMNS = 10
+
+
+@dataclass
+class PolicyConfig:
+    variant: str = "dual"
+    # None means "gate" for dual; must stay None for the single-branch variants.
+    fusion: Optional[str] = None
+    obs_dim: int = 369
+    act_dim: int = 4
+    encoder_sizes: Tuple[int, ...] = (256, 128)
+    lstm_hidden: int = 128
+    d_model: int = 128
+    n_heads: int = 4
+    ff_dim: int = 256
+    n_layers: int = 2
+    window: int = 64
+    t_max: int = 600
+    layer_norm_eps: float = 1e-5
+    obs_clip: float = 10.0
+    log_std_min: float = -5.0
+    log_std_max: float = 1.0
+    action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        self.encoder_sizes = tuple(int(s) for s in self.encoder_sizes)
+        self.action_limits = tuple(float(a) for a in self.action_limits)
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        if self.variant == "dual":
+            if self.fusion is None:
+                self.fusion = "gate"
+            if self.fusion not in FUSIONS:
+                raise ValueError(f"fusion must be one of {FUSIONS}, got {self.fusion!r}")
+        elif self.fusion is not None:
+            raise ValueError(f"fusion applies to the dual variant only, got {self.fusion!r} "
+                             f"for {self.variant!r}")
+        if len(self.encoder_sizes) < 1 or min(self.encoder_sizes) < 1:
+            raise ValueError(f"encoder_sizes must be positive, got {self.encoder_sizes}")
+        if self.has_transformer and self.encoder_sizes[-1] != self.d_model:
+            raise ValueError(f"the Transformer reads e_t: encoder_sizes[-1] ({self.encoder_sizes[-1]}) "
+                             f"must equal d_model ({self.d_model})")
+        if self.d_model % self.n_heads != 0:
+            raise ValueError(f"d_model {self.d_model} is not divisible by n_heads {self.n_heads}")
+        if self.d_model % 2 != 0:
+            raise ValueError(f"the sinusoidal table needs an even d_model, got {self.d_model}")
+        if self.window < 2:
+            raise ValueError(f"window must be >= 2, got {self.window}")
+        if self.t_max < 1:
+            raise ValueError(f"t_max must be >= 1, got {self.t_max}")
+        if not self.log_std_min < self.log_std_max:
+            raise ValueError("log_std_min must be below log_std_max")
+        if len(self.action_limits) != self.act_dim or min(self.action_limits) <= 0:
+            raise ValueError(f"action_limits must be {self.act_dim} positive numbers")
+
+    @property
+    def has_lstm(self) -> bool:
+        return self.variant in ("lstm", "dual")
+
+    @property
+    def has_transformer(self) -> bool:
+        return self.variant in ("transformer", "dual")
+
+    @property
+    def has_gate(self) -> bool:
+        return self.variant == "dual" and self.fusion == "gate"
+
+    @property
+    def head_dim(self) -> int:
+        return self.d_model // self.n_heads
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = asdict(self)
+        d["encoder_sizes"] = list(self.encoder_sizes)
+        d["action_limits"] = list(self.action_limits)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any]) -> "PolicyConfig":
+        names = {f for f in cls.__dataclass_fields__}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+def sinusoidal_table(t_max: int, d_model: int) -> Tensor:
+    """pe[p, 2i] = sin(p / 10000^(2i/d)), pe[p, 2i+1] = cos(same); float64 maths, float32 out."""
+    pos = torch.arange(t_max, dtype=torch.float64)[:, None]
+    two_i = torch.arange(0, d_model, 2, dtype=torch.float64)[None, :]
+    angle = pos / torch.pow(torch.tensor(10000.0, dtype=torch.float64), two_i / d_model)
+    pe = torch.zeros(t_max, d_model, dtype=torch.float64)
+    pe[:, 0::2] = torch.sin(angle)
+    pe[:, 1::2] = torch.cos(angle)
+    return pe.to(torch.float32)
+
+
+@dataclass
+class TransformerContext:
+    """Per-layer inputs at the last (<= W-1) steps before a chunk, computed without gradient.
+
+    The keys/values of those steps are in_proj(layer_inputs[l]) with the current weights, so
+    the context carries no gradient into earlier steps but the projections still see it.
+    """
+    layer_inputs: Tensor  # (n_layers, B, C, d_model)
+    starts: Tensor  # (B, C) bool: a segment (episode) starts here
+
+
+@dataclass
+class PolicyOutput:
+    mean: Tensor  # (B, T, act_dim)
+    log_std: Tensor  # (act_dim,), state-independent, clamped
+    value: Tensor  # (B, T)
+    gate_mean: Optional[Tensor]  # (B, T) for gated fusion, else None
+    lstm_state: Optional[Tuple[Tensor, Tensor]]  # (1, B, H) each, after the last step
+
+
+@dataclass
+class StreamState:
+    """Memory of one stream for `PolicyNet.step`; reset at an episode start (and at t_max)."""
+    h: Optional[Tensor]  # (H,)
+    c: Optional[Tensor]  # (H,)
+    keys: Optional[Tensor]  # (n_layers, W-1, n_heads, head_dim) ring buffer
+    values: Optional[Tensor]
+    count: int = 0  # valid cached steps, <= W-1
+    head: int = 0  # next ring slot to write
+    step: int = 0  # episode step index of the next observation
+    started: bool = field(default=False)
+
+
+@dataclass
+class StepOutput:
+    mean: Tensor  # (act_dim,)
+    log_std: Tensor  # (act_dim,)
+    value: Tensor  # () scalar
+    gate_mean: Optional[Tensor]  # () scalar or None
+
+
+def _band_allowed(starts: Tensor, window: int, n_queries: int) -> Tensor:
+    """(B, Q, S) bool: key s visible to query t (the last Q positions) iff same episode and
+    t - W + 1 <= s <= t. `starts` is (B, S) over the whole key sequence."""
+    seq = starts.shape[1]
+    episode = torch.cumsum(starts.to(torch.long), dim=1)  # (B, S)
+    t = torch.arange(seq - n_queries, seq, device=starts.device)[:, None]
+    s = torch.arange(seq, device=starts.device)[None, :]
+    band = (s <= t) & (s > t - window)  # (Q, S)
+    same = episode[:, seq - n_queries:, None] == episode[:, None, :]  # (B, Q, S)
+    return band[None] & same
+
+
+def _orthogonal(layer: nn.Linear, gain: float) -> None:
+    nn.init.orthogonal_(layer.weight, gain)
+    nn.init.zeros_(layer.bias)
+
+
+class PolicyNet(nn.Module):
+    def __init__(self, config: PolicyConfig) -> None:
+        super().__init__()
+        self.config = config
+        c = config
+        self.register_buffer("obs_mean", torch.zeros(c.obs_dim))
+        self.register_buffer("obs_std", torch.ones(c.obs_dim))
+        layers: List[nn.Module] = []
+        width = c.obs_dim
+        for size in c.encoder_sizes:
+            layers += [nn.Linear(width, size), nn.ReLU()]
+            width = size
+        self.encoder = nn.Sequential(*layers)
+        embed = width
+        head_in = embed
+        if c.has_lstm:
+            self.lstm = nn.LSTM(embed, c.lstm_hidden, num_layers=1, batch_first=True)
+            head_in = c.lstm_hidden
+        if c.has_transformer:
+            self.register_buffer("pe", sinusoidal_table(c.t_max, c.d_model))
+            layer = nn.TransformerEncoderLayer(
+                d_model=c.d_model, nhead=c.n_heads, dim_feedforward=c.ff_dim, dropout=0.0,
+                activation="relu", batch_first=True, norm_first=False, layer_norm_eps=c.layer_norm_eps)
+            self.transformer = nn.TransformerEncoder(layer, num_layers=c.n_layers,
+                                                     enable_nested_tensor=False)
+            head_in = c.d_model
+        if c.variant == "dual":
+            self.proj_lstm = nn.Linear(c.lstm_hidden, c.d_model)
+            self.proj_trans = nn.Linear(c.d_model, c.d_model)
+            if c.fusion == "gate":
+                self.gate = nn.Linear(2 * c.d_model, c.d_model)
+            elif c.fusion == "concat":
+                self.fuse = nn.Linear(2 * c.d_model, c.d_model)
+            head_in = c.d_model
+        self.actor_mean = nn.Linear(head_in, c.act_dim)
+        self.actor_logstd = nn.Parameter(torch.zeros(c.act_dim))
+        self.critic = nn.Linear(head_in, 1)
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        """CleanRL init (docs/model.md). nn.TransformerEncoder deep-copies one layer, so every
+        layer is re-drawn with torch's own init: identical layers would hide layer mix-ups."""
+        for m in self.encoder:
+            if isinstance(m, nn.Linear):
+                _orthogonal(m, math.sqrt(2))
+        if self.config.has_lstm:
+            self.lstm.reset_parameters()
+        if self.config.has_transformer:
+            for layer in self.transformer.layers:
+                layer.self_attn._reset_parameters()
+                for sub in (layer.linear1, layer.linear2, layer.norm1, layer.norm2):
+                    sub.reset_parameters()
+        for name in ("proj_lstm", "proj_trans", "gate", "fuse"):
+            if hasattr(self, name):
+                _orthogonal(getattr(self, name), math.sqrt(2))
+        _orthogonal(self.actor_mean, 0.01)
+        _orthogonal(self.critic, 1.0)
+        nn.init.zeros_(self.actor_logstd)
+
+    # ----- shared pieces -----
+    def normalise(self, obs: Tensor) -> Tensor:
+        clip = self.config.obs_clip
+        return torch.clamp((obs - self.obs_mean) / self.obs_std, -clip, clip)
+
+    def clamped_log_std(self) -> Tensor:
+        return torch.clamp(self.actor_logstd, self.config.log_std_min, self.config.log_std_max)
+
+    def _fuse(self, h_lstm: Optional[Tensor], h_trans: Optional[Tensor]) -> Tuple[Tensor, Optional[Tensor]]:
+        """Returns h and the gate g (or None)."""
+        c = self.config
+        if c.variant == "lstm":
+            return h_lstm, None
+        if c.variant == "transformer":
+            return h_trans, None
+        p_l = self.proj_lstm(h_lstm)
+        p_t = self.proj_trans(h_trans)
+        if c.fusion == "gate":
+            g = torch.sigmoid(self.gate(torch.cat([p_l, p_t], dim=-1)))
+            return g * p_l + (1.0 - g) * p_t, g
+        if c.fusion == "sum":
+            return p_l + p_t, None
+        return F.relu(self.fuse(torch.cat([p_l, p_t], dim=-1))), None
+
+    # ----- full-sequence form -----
+    def forward(self, obs: Tensor, starts: Tensor, steps: Tensor,
+                lstm_state: Optional[Tuple[Tensor, Tensor]] = None,
+                context: Optional[TransformerContext] = None) -> PolicyOutput:
+        """obs (B, T, obs_dim); starts (B, T) bool, True at an episode's first step (memory is
+        zero there: lstm_state and context are ignored for a row whose first step starts);
+        steps (B, T) long, the episode step index (indexes pe); lstm_state (h0, c0), each
+        (1, B, H), the state before the first step (zeros if None); context from
+        `encode_context` for chunks that start mid-episode."""
+        c = self.config
+        bsz, seq, _ = obs.shape
+        starts = starts.to(torch.bool)
+        e = self.encoder(self.normalise(obs))
+        h_lstm = h_trans = None
+        final_state = None
+        if c.has_lstm:
+            h_lstm, final_state = self._lstm_full(e, starts, lstm_state)
+        if c.has_transformer:
+            h_trans = self._transformer_full(e, starts, steps, context)
+        if c.variant == "mlp":
+            h, g = e, None
+        else:
+            h, g = self._fuse(h_lstm, h_trans)
+        return PolicyOutput(
+            mean=self.actor_mean(h),
+            log_std=self.clamped_log_std(),
+            value=self.critic(h).squeeze(-1),
+            gate_mean=None if g is None else g.mean(dim=-1),
+            lstm_state=final_state,
+        )
+
+    def _lstm_full(self, e: Tensor, starts: Tensor, state: Optional[Tuple[Tensor, Tensor]]
+                   ) -> Tuple[Tensor, Tuple[Tensor, Tensor]]:
+        """nn.LSTM over the episode segments of every row, packed into one call."""
+        bsz, seq, width = e.shape
+        hidden = self.config.lstm_hidden
+        if state is None:
+            h0 = e.new_zeros(1, bsz, hidden)
+            c0 = e.new_zeros(1, bsz, hidden)
+        else:
+            h0, c0 = state
+        seg_start = starts.clone()
+        seg_start[:, 0] = True
+        if not bool(seg_start[:, 1:].any()):
+            keep = (~starts[:, 0]).to(e.dtype)[None, :, None]
+            out, (hn, cn) = self.lstm(e, (h0 * keep, c0 * keep))
+            return out, (hn, cn)
+        flat_start = seg_start.reshape(-1)
+        seg_id = torch.cumsum(flat_start.to(torch.long), 0) - 1  # (B*T,), row-major
+        t_idx = torch.arange(seq, device=e.device).expand(bsz, seq)
+        seg_t0 = torch.cummax(torch.where(seg_start, t_idx, torch.zeros_like(t_idx)), dim=1).values
+        pos = (t_idx - seg_t0).reshape(-1)
+        n_seg = int(seg_id[-1]) + 1
+        lengths = torch.bincount(seg_id, minlength=n_seg)
+        padded = e.new_zeros(n_seg, int(lengths.max()), width)
+        padded = padded.index_put((seg_id, pos), e.reshape(-1, width))
+        # Each row's first segment continues the given state unless the row starts an episode.
+        first_seg = torch.cumsum(seg_start.sum(dim=1), 0) - seg_start.sum(dim=1)  # (B,)
+        keep = (~starts[:, 0]).to(e.dtype)[:, None]
+        h_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), h0[0] * keep)
+        c_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), c0[0] * keep)
+        packed = nn.utils.rnn.pack_padded_sequence(padded, lengths.cpu(), batch_first=True,
+                                                   enforce_sorted=False)
+        out_packed, (hn, cn) = self.lstm(packed, (h_seg[None], c_seg[None]))
+        out, _ = nn.utils.rnn.pad_packed_sequence(out_packed, batch_first=True)
+        h_all = out[seg_id, pos].reshape(bsz, seq, hidden)
+        last_seg = first_seg + seg_start.sum(dim=1) - 1
+        return h_all, (hn[:, last_seg], cn[:, last_seg])
+
+    def _transformer_full(self, e: Tensor, starts: Tensor, steps: Tensor,
+                          context: Optional[TransformerContext]) -> Tensor:
+        c = self.config
+        x = e + self.pe[steps]
+        if context is None:
+            blocked = ~_band_allowed(starts, c.window, starts.shape[1])
+            mask = blocked.repeat_interleave(c.n_heads, dim=0)  # (B*heads, T, T), batch-major
+            return self.transformer(x, mask=mask)
+        all_starts = torch.cat([context.starts.to(torch.bool), starts], dim=1)
+        blocked = ~_band_allowed(all_starts, c.window, starts.shape[1])
+        mask = blocked.repeat_interleave(c.n_heads, dim=0)  # (B*heads, T, C+T)
+        for k, layer in enumerate(self.transformer.layers):
+            kv = torch.cat([context.layer_inputs[k], x], dim=1)
+            # The maths of nn.TransformerEncoderLayer (post-norm, dropout 0) with extra keys.
+            sa = layer.self_attn(x, kv, kv, attn_mask=mask, need_weights=False)[0]
+            x = layer.norm1(x + sa)
+            x = layer.norm2(x + layer.linear2(layer.activation(layer.linear1(x))))
+        return x
+
+    @torch.no_grad()
+    def encode_context(self, obs: Tensor, starts: Tensor, steps: Tensor) -> TransformerContext:
+        """Context for a chunk from the n_layers*(W-1) observations before it (fewer if the
+        episode began inside them: left-pad with zeros and flag the episode's first step as a
+        start). Returns each layer's inputs at the last W-1 of them."""
+        c = self.config
+        starts = starts.to(torch.bool)
+        x = self.encoder(self.normalise(obs)) + self.pe[steps]
+        mask = (~_band_allowed(starts, c.window, starts.shape[1])).repeat_interleave(c.n_heads, dim=0)
+        keep = min(c.window - 1, obs.shape[1])
+        inputs = []
+        for layer in self.transformer.layers:
+            inputs.append(x[:, -keep:])
+            x = layer(x, src_mask=mask)
+        return TransformerContext(layer_inputs=torch.stack(inputs), starts=starts[:, -keep:].clone())
+
+    # ----- streaming form -----
+    def initial_state(self) -> StreamState:
+        c = self.config
+        ref = self.actor_logstd
+        st = StreamState(h=None, c=None, keys=None, values=None)
+        if c.has_lstm:
+            st.h = ref.new_zeros(c.lstm_hidden)
+            st.c = ref.new_zeros(c.lstm_hidden)
+        if c.has_transformer:
+            st.keys = ref.new_zeros(c.n_layers, c.window - 1, c.n_heads, c.head_dim)
+            st.values = ref.new_zeros(c.n_layers, c.window - 1, c.n_heads, c.head_dim)
+        return st
+
+    def reset_state(self, st: StreamState) -> None:
+        if st.h is not None:
+            st.h.zero_()
+            st.c.zero_()
+        st.count = 0
+        st.head = 0
+        st.step = 0
+
+    def step(self, obs: Tensor, start: bool, st: StreamState) -> StepOutput:
+        """One observation (obs_dim,) of one stream; updates `st` in place. A stream is reset
+        when `start` is set, on its first call, and when it reaches t_max steps (pe has no row
+        t_max; the node resets its memory there too). Call under torch.no_grad()."""
+        c = self.config
+        if start or not st.started or st.step >= c.t_max:
+            self.reset_state(st)
+            st.started = True
+        x = self.normalise(obs)
+        for m in self.encoder:
+            x = m(x)
+        e = x
+        h_lstm = h_trans = None
+        if c.has_lstm:
+            lstm = self.lstm
+            gates = F.linear(e, lstm.weight_ih_l0, lstm.bias_ih_l0) + F.linear(st.h, lstm.weight_hh_l0, lstm.bias_hh_l0)
+            i, f, g, o = gates.chunk(4)
+            c_new = torch.sigmoid(f) * st.c + torch.sigmoid(i) * torch.tanh(g)
+            h_new = torch.sigmoid(o) * torch.tanh(c_new)
+            st.c.copy_(c_new)
+            st.h.copy_(h_new)
+            h_lstm = h_new
+        if c.has_transformer:
+            h_trans = self._transformer_step(e + self.pe[st.step], st)
+        st.step += 1
+        if c.variant == "mlp":
+            h, g = e, None
+        else:
+            h, g = self._fuse(h_lstm, h_trans)
+        return StepOutput(mean=self.actor_mean(h), log_std=self.clamped_log_std(),
+                          value=self.critic(h)[0], gate_mean=None if g is None else g.mean())
+
+    def _transformer_step(self, x: Tensor, st: StreamState) -> Tensor:
+        c = self.config
+        d, heads, hd = c.d_model, c.n_heads, c.head_dim
+        n = st.count
+        scale = 1.0 / math.sqrt(hd)
+        for k, layer in enumerate(self.transformer.layers):
+            attn = layer.self_attn
+            qkv = F.linear(x, attn.in_proj_weight, attn.in_proj_bias)
+            q = qkv[:d].view(heads, hd)
+            key = qkv[d:2 * d].view(heads, hd)
+            val = qkv[2 * d:].view(heads, hd)
+            keys = torch.cat([st.keys[k, :n], key[None]], dim=0)  # (n+1, heads, hd)
+            vals = torch.cat([st.values[k, :n], val[None]], dim=0)
+            scores = torch.einsum("hd,nhd->hn", q * scale, keys)
+            weights = torch.softmax(scores, dim=-1)
+            ctx = torch.einsum("hn,nhd->hd", weights, vals).reshape(d)
+            x = F.layer_norm(x + F.linear(ctx, attn.out_proj.weight, attn.out_proj.bias), (d,),
+                             layer.norm1.weight, layer.norm1.bias, layer.norm1.eps)
+            ff = F.linear(F.relu(F.linear(x, layer.linear1.weight, layer.linear1.bias)),
+                          layer.linear2.weight, layer.linear2.bias)
+            x = F.layer_norm(x + ff, (d,), layer.norm2.weight, layer.norm2.bias, layer.norm2.eps)
+            st.keys[k, st.head] = key
+            st.values[k, st.head] = val
+        st.head = (st.head + 1) % (c.window - 1)
+        st.count = min(n + 1, c.window - 1)
+        return x
+
+
+@torch.no_grad()
+def replay_stream(model: PolicyNet, inputs: np.ndarray) -> np.ndarray:
+    """Streams a (T, 1 + obs_dim) array (column 0 = 1.0 at an episode start) through `step`;
+    returns (T, 10): mean (act_dim), log_std (act_dim), value, gate_mean (NaN without a gate)."""
+    c = model.config
+    if inputs.ndim != 2 or inputs.shape[1] != 1 + c.obs_dim:
+        raise ValueError(f"inputs must be (T, {1 + c.obs_dim}), got {inputs.shape}")
+    if c.act_dim * 2 + 2 != OUTPUT_COLUMNS:
+        raise ValueError(f"act_dim {c.act_dim} does not fit the {OUTPUT_COLUMNS}-column output")
+    obs = torch.from_numpy(np.ascontiguousarray(inputs[:, 1:], dtype=np.float32))
+    out = np.full((inputs.shape[0], OUTPUT_COLUMNS), np.nan, dtype=np.float32)
+    st = model.initial_state()
+    a = c.act_dim
+    for t in range(inputs.shape[0]):
+        r = model.step(obs[t], bool(inputs[t, 0] == 1.0), st)
+        out[t, :a] = r.mean.numpy()
+        out[t, a:2 * a] = r.log_std.numpy()
+        out[t, 2 * a] = float(r.value)
+        if r.gate_mean is not None:
+            out[t, 2 * a + 1] = float(r.gate_mean)
+    return out
+
+
+# ----- action distribution (DESIGN 4.3) -----
+def distribution(mean: Tensor, log_std: Tensor) -> torch.distributions.Normal:
+    return torch.distributions.Normal(mean, torch.exp(log_std).expand_as(mean))
+
+
+def log_prob(mean: Tensor, log_std: Tensor, u: Tensor) -> Tensor:
+    """log N(u; mean, exp(log_std)^2) summed over the action dimensions."""
+    z = (u - mean) * torch.exp(-log_std)
+    return (-0.5 * z * z - log_std - 0.5 * math.log(2.0 * math.pi)).sum(dim=-1)
+
+
+def entropy(log_std: Tensor, batch_shape: Tuple[int, ...] = ()) -> Tensor:
+    """Entropy of the diagonal Normal (state-independent), broadcast to batch_shape."""
+    ent = (0.5 + 0.5 * math.log(2.0 * math.pi) + log_std).sum(dim=-1)
+    return ent.expand(batch_shape)
+
+
+# ----- checkpoint layout: torch.save({"config": PolicyConfig.to_dict(), "model": state_dict,
+# "policy_version": int, "training_step": int, ...}); extra keys (optimiser, ...) are allowed.
+def save_checkpoint(path: str, model: PolicyNet, policy_version: int = 0, training_step: int = 0,
+                    **extra: Any) -> None:
+    torch.save({"config": model.config.to_dict(), "model": model.state_dict(),
+                "policy_version": int(policy_version), "training_step": int(training_step), **extra}, path)
+
+
+def load_checkpoint(path: str) -> Tuple[PolicyNet, Dict[str, Any]]:
+    blob = torch.load(path, map_location="cpu")
+    if not isinstance(blob, dict) or "config" not in blob or "model" not in blob:
+        raise ValueError(f"{path}: a checkpoint is a dict with keys 'config' and 'model'")
+    model = PolicyNet(PolicyConfig.from_dict(blob["config"]))
+    model.load_state_dict(blob["model"])
+    return model, blob
+
+
+# ----- parameter counts -----
+def param_count(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+def expected_param_count(c: PolicyConfig) -> int:
+    """The same count from the layer sizes by hand (docs/model.md)."""
+    def linear(i: int, o: int) -> int:
+        return i * o + o
+    n = 0
+    width = c.obs_dim
+    for size in c.encoder_sizes:
+        n += linear(width, size)
+        width = size
+    head_in = width
+    if c.has_lstm:
+        n += 4 * c.lstm_hidden * (width + c.lstm_hidden) + 8 * c.lstm_hidden
+        head_in = c.lstm_hidden
+    if c.has_transformer:
+        d = c.d_model
+        per_layer = linear(d, 3 * d) + linear(d, d) + linear(d, c.ff_dim) + linear(c.ff_dim, d) + 4 * d
+        n += c.n_layers * per_layer
+        head_in = d
+    if c.variant == "dual":
+        n += linear(c.lstm_hidden, c.d_model) + linear(c.d_model, c.d_model)
+        if c.fusion in ("gate", "concat"):
+            n += linear(2 * c.d_model, c.d_model)
+        head_in = c.d_model
+    return n + linear(head_in, c.act_dim) + c.act_dim + linear(head_in, 1)
+
+
+def all_configs() -> List[PolicyConfig]:
+    return [PolicyConfig(variant="mlp"), PolicyConfig(variant="lstm"),
+            PolicyConfig(variant="transformer")] + [PolicyConfig(variant="dual", fusion=f) for f in FUSIONS]
+
+
+def config_label(c: PolicyConfig) -> str:
+    return c.variant if c.fusion is None else f"{c.variant}-{c.fusion}"
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--params", action="store_true", help="print the parameter count per variant")
+    args = parser.parse_args(argv)
+    if not args.params:
+        parser.print_help()
+        return 0
+    print(f"{'variant':<14} {'parameters':>11} {'MB fp32':>8}")
+    for c in all_configs():
+        n = param_count(PolicyNet(c))
+        print(f"{config_label(c):<14} {n:>11,d} {n * 4 / 1e6:>8.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

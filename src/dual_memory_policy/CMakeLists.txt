@@ -20,3 +20,35 @@ catkin_package(
 
 # ---- dual_memory_policy_core: ROS-free (Eigen + OpenSSL) ---------------------------------------
 # (sources added by the core section)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(dual_memory_policy_core
+  src/core/model_config.cpp
+  src/core/weight_file.cpp
+  src/core/policy.cpp
+  src/core/sampler.cpp
+  src/core/observation.cpp
+)
+target_include_directories(dual_memory_policy_core PUBLIC include)
+target_include_directories(dual_memory_policy_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
+target_link_libraries(dual_memory_policy_core PUBLIC OpenSSL::Crypto PRIVATE nlohmann_json::nlohmann_json)
+# The inference kernels are built with AVX2/FMA (x86-64-v3, present on every machine this runs
+# on) and a 1 MiB Eigen stack limit, so that Eigen's GEMM keeps its packing buffers (<= ~400 KB
+# here) on the stack: the batched step allocates nothing. Both stay PRIVATE: a consumer built
+# with other Eigen settings only ever calls the out-of-line API (PolicyBatch's constructor,
+# destructor and step live in policy.cpp), and -Bsymbolic-functions keeps the library bound to
+# its own Eigen kernels even when a consumer instantiates the same templates differently.
+set(DMP_KERNEL_OPTIONS -O3 -march=x86-64-v3)
+set(DMP_KERNEL_DEFINITIONS EIGEN_STACK_ALLOCATION_LIMIT=1048576)
+target_compile_options(dual_memory_policy_core PRIVATE ${DMP_KERNEL_OPTIONS})
+target_compile_definitions(dual_memory_policy_core PRIVATE ${DMP_KERNEL_DEFINITIONS})
+target_link_options(dual_memory_policy_core PRIVATE -Wl,-Bsymbolic-functions)
+
+add_executable(policy_replay src/tools/policy_replay.cpp)
+target_link_libraries(policy_replay dual_memory_policy_core)
+
+install(TARGETS dual_memory_policy_core policy_replay
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

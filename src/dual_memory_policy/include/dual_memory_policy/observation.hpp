@@ -1,0 +1,54 @@
+// THE builder of the 369-float observation (DESIGN 4.2); the policy node and the rollout worker
+// both call it, from plain values, so they cannot drift apart. Allocation-free.
+//
+//   [0, 360)    lidar: 360 one-degree bins centred at -pi + i*2pi/360, range / 5 m in [0, 1]
+//               (no return, NaN or beyond range_max -> 1; -Inf or under range_min -> 0)
+//   [360, 363)  linear velocity in base_stabilized / per-axis action limits (vx, vy, vz)
+//   [363, 366)  unit gravity vector in base_link, R^T (0, 0, -1)
+//   [366, 369)  (goal - position) rotated into base_stabilized / 30 m
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <array>
+
+#include "dual_memory_policy/model_config.hpp"
+
+namespace dual_memory_policy {
+
+constexpr int kLidarBins = 360;
+constexpr double kLidarScaleM = 5.0;
+constexpr double kGoalScaleM = 30.0;
+
+using Observation = std::array<float, kObsDim>;
+
+// A scan as sensor_msgs/LaserScan describes it (any beam count, any field of view).
+struct ScanView {
+  const float* ranges_m = nullptr;
+  int count = 0;
+  double angle_min_rad = -M_PI;
+  double angle_increment_rad = 2.0 * M_PI / kLidarBins;
+  double range_min_m = 0.06;
+  double range_max_m = 5.0;
+};
+
+struct VehicleView {
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // base_link in odom
+  Eigen::Vector3d linear_velocity_body_mps = Eigen::Vector3d::Zero(); // in base_link
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();               // in odom
+};
+
+// Resamples a scan into the 360 bins by beam angle (nearest bin, minimum range per bin; empty
+// bins = +Inf). Each beam is first classified: NaN, +Inf or > range_max -> +Inf (no return),
+// -Inf or < range_min -> -Inf (too close), else its range. The 360-beam layout maps 1:1.
+void resampleScan(const ScanView& scan, std::array<float, kLidarBins>& bins_m) noexcept;
+
+// Rotation odom -> base_stabilized is the inverse of the yaw-only part of `orientation`.
+double yawOf(const Eigen::Quaterniond& orientation) noexcept;
+
+void buildObservation(const ScanView& scan, const VehicleView& vehicle,
+                      const Eigen::Vector3d& goal_odom_m,
+                      const std::array<float, kActDim>& action_limits,
+                      Observation& obs) noexcept;
+
+}  // namespace dual_memory_policy

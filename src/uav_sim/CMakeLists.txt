@@ -21,6 +21,12 @@ catkin_package(
 
 # ---- uav_sim_core: ROS-free (ODE + Eigen only) -------------------------------------------
 add_library(uav_sim_core
+  src/layout.cpp
+  src/world.cpp
+  src/quadrotor.cpp
+  src/controller.cpp
+  src/lidar.cpp
+  src/reward.cpp
   src/simulator.cpp
   src/batch_simulator.cpp
 )
@@ -28,5 +34,20 @@ target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${
 target_link_libraries(uav_sim_core PUBLIC ${ODE_LIBRARIES})
 target_compile_options(uav_sim_core PUBLIC ${ODE_CFLAGS_OTHER})
 
+# Headless throughput benchmark (a normal target; scripts/bench.sh runs it from devel/lib).
+add_executable(bench_sim_headless bench/bench_headless.cpp)
+target_link_libraries(bench_sim_headless uav_sim_core)
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_uav_sim_core
+    test/test_main.cpp
+    test/test_controller.cpp
+  )
+  if(TARGET test_uav_sim_core)
+    target_link_libraries(test_uav_sim_core uav_sim_core)
+  endif()
+endif()
+
 # ---- uav_sim_node: thin roscpp wrapper --------------------------------------------------------
 # (node sources are added by the node section below)
+

@@ -23,9 +23,36 @@ struct VehicleParams {
   double collision_radius_m = 0.3;   // sphere collision shape
 };
 
+// Gains of the cascade (SI: accelerations in m/s^2 per m/s, rates in rad/s per rad). Position,
+// velocity and attitude gains are PX4's defaults (MPC_XY_P, MPC_XY_VEL_*_ACC, MPC_Z_VEL_*_ACC,
+// MC_*_P); the rate loop is expressed as angular acceleration per rad/s error, scaled by inertia.
+struct ControllerGains {
+  double pos_xy_p = 0.95;
+  double pos_z_p = 1.0;
+  double vel_xy_p = 1.8;
+  double vel_xy_i = 0.4;
+  double vel_xy_d = 0.2;
+  double vel_z_p = 4.0;
+  double vel_z_i = 2.0;
+  double vel_z_d = 0.0;
+  double vel_integral_limit_mps2 = 3.0;   // |integral term| per axis
+  double att_roll_pitch_p = 6.5;
+  double att_yaw_p = 2.8;
+  double rate_roll_pitch_max_radps = 220.0 * M_PI / 180.0;  // MC_ROLLRATE_MAX
+  double rate_yaw_max_radps = 200.0 * M_PI / 180.0;         // MC_YAWRATE_MAX
+  double rate_roll_pitch_p = 20.0;
+  double rate_roll_pitch_i = 10.0;
+  double rate_roll_pitch_d = 0.2;
+  double rate_yaw_p = 10.0;
+  double rate_yaw_i = 5.0;
+  double rate_integral_limit_radps2 = 20.0;
+  double accel_filter_tau_s = 0.02;       // low-pass on the velocity derivative (D term)
+};
+
 // PX4-like cascaded controller; limits default to PX4's MPC_* parameters, then clipped by the
 // tighter action limits (DESIGN 4.3).
 struct ControllerParams {
+  ControllerGains gains;
   double xy_vel_max_mps = 12.0;        // MPC_XY_VEL_MAX
   double z_vel_max_up_mps = 3.0;       // MPC_Z_VEL_MAX_UP
   double z_vel_max_down_mps = 1.5;     // MPC_Z_VEL_MAX_DN

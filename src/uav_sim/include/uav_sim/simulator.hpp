@@ -4,20 +4,33 @@
 #pragma once
 
 #include "uav_sim/config.hpp"
+#include "uav_sim/layout.hpp"
 #include "uav_sim/types.hpp"
+
+#include <Eigen/Core>
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace uav_sim {
 
 // Layout ids: 0..5 the six static training layouts; 6..11 the same six with moving obstacles
-// (dynamic variant); >= 100 the "unseen" family (generated from the id, never used in training).
+// (dynamic variant); >= 100 the "unseen" family (generated from the id, never used in training;
+// its odd ids also have moving obstacles). isDynamicLayout() in layout.hpp tells which move.
 constexpr int kNumStaticLayouts = 6;
 constexpr int kFirstDynamicLayout = 6;
 constexpr int kFirstUnseenLayout = 100;
 bool isValidLayout(int layout_id);
+
+// An episode on a hand-built layout (tests, tooling): the vehicle starts hovering at start_m.
+struct CustomEpisode {
+  Layout layout;
+  Eigen::Vector3d start_m = Eigen::Vector3d(1.5, 0.0, 1.5);
+  double start_yaw_rad = 0.0;
+  Eigen::Vector3d goal_m = Eigen::Vector3d(28.5, 0.0, 1.5);
+};
 
 class Simulator {
  public:
@@ -29,7 +42,11 @@ class Simulator {
   // Starts a new episode hovering at the layout's start (rotors and integrators at the hover
   // solution). Same layout + seed -> bit-identical episode. Throws std::invalid_argument on an
   // invalid layout id.
+  // The constructor performs reset(0, 0), so a new Simulator is already in episode 1; episode
+  // ids count resets from 1. Start y and goal y are jittered by the seed (layout.hpp).
   EpisodeStart reset(int layout_id, uint64_t seed);
+  // Same, on a hand-built layout (EpisodeStart::layout_id = custom.layout.id).
+  EpisodeStart reset(const CustomEpisode& custom, uint64_t seed);
 
   // Validates a setpoint (base_stabilized, SI) at the current simulator time. NaN/Inf or absurd
   // values are rejected (returns false, counted) and never reach the controller.
@@ -48,6 +65,14 @@ class Simulator {
   bool holdingPosition() const;        // setpoint timed out
   uint64_t rejectedSetpoints() const;  // since construction
   const SimConfig& config() const;
+
+  const Layout& layout() const;                     // the current episode's layout
+  std::vector<Eigen::Vector2d> moverPositions_m() const;  // moving obstacle centres now
+  Eigen::Vector4d rotorSpeeds_radps() const;        // order in quadrotor.hpp
+  double totalThrust_N() const;
+  int substepsPerStep() const;
+  // Moves the vehicle (tests and tooling) and retakes the scan; episode flags are unchanged.
+  void placeVehicle(const VehicleState& state);
 
  private:
   struct Impl;

@@ -1,0 +1,49 @@
+// The 360-beam body-fixed lidar. Two casters over the same ODE geometry: an exact analytic one
+// (boxes, cylinders, planes; poses and sizes read from ODE each scan) used by the simulator, and
+// one made of ODE ray geoms (dSpaceCollide2) kept as the reference the analytic one is tested
+// against. See docs/simulator.md for why the analytic one is used.
+#pragma once
+
+#include "uav_sim/config.hpp"
+#include "uav_sim/types.hpp"
+
+#include <Eigen/Core>
+#include <ode/ode.h>
+
+#include <array>
+#include <random>
+#include <vector>
+
+namespace uav_sim {
+
+using BeamRanges = std::array<double, kNumBeams>;  // noise-free, +inf where nothing is hit
+
+class Lidar {
+ public:
+  explicit Lidar(const LidarParams& params);
+  ~Lidar();
+  Lidar(const Lidar&) = delete;
+  Lidar& operator=(const Lidar&) = delete;
+
+  // Beam i points along rotation * (cos a_i, sin a_i, 0), a_i = -pi + i * 2pi/360.
+  void castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m,
+                    const Eigen::Matrix3d& rotation, BeamRanges& out) const;
+  void castOdeRays(dSpaceID world_space, const Eigen::Vector3d& origin_m,
+                   const Eigen::Matrix3d& rotation, BeamRanges& out);
+  // Adds N(0, noise_sd) to every hit, then applies REP-117: +inf beyond range_max or no hit,
+  // -inf under range_min.
+  void finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, double stamp_s,
+                  LidarScan& scan) const;
+
+ private:
+  static void rayCallback(void* data, dGeomID o1, dGeomID o2);
+
+  LidarParams params_;
+  std::array<double, kNumBeams> cos_{};
+  std::array<double, kNumBeams> sin_{};
+  dSpaceID ray_space_ = nullptr;
+  std::array<dGeomID, kNumBeams> rays_{};
+  BeamRanges* ode_out_ = nullptr;  // scratch for rayCallback
+};
+
+}  // namespace uav_sim

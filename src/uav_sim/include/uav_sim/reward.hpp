@@ -1,0 +1,26 @@
+// DESIGN 4.4 reward terms of one control step, each computed separately.
+#pragma once
+
+#include "uav_sim/config.hpp"
+#include "uav_sim/types.hpp"
+
+#include <Eigen/Core>
+
+namespace uav_sim {
+
+struct RewardInputs {
+  double prev_goal_distance_m = 0.0;   // d_{t-1}
+  double goal_distance_m = 0.0;        // d_t
+  double roll_rad = 0.0;
+  double pitch_rad = 0.0;
+  Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();       // v_t
+  Eigen::Vector3d prev_velocity_world_mps = Eigen::Vector3d::Zero();  // v_{t-1}
+  bool collided = false;       // a new contact event this step
+  bool reached_goal = false;
+  bool crashed_or_out = false;
+  bool terminated = false;     // potential 0 at terminal states
+};
+
+RewardTerms computeReward(const RewardParams& params, const RewardInputs& in);
+
+}  // namespace uav_sim

@@ -1,0 +1,24 @@
+// DESIGN 4.4 reward terms. The `goal` term carries the terminal outcome: +goal_reward on reaching
+// the goal, crash_penalty on a crash or leaving the corridor (RewardTerms has five slots, as the
+// LCM chunk does).
+#include "uav_sim/reward.hpp"
+
+namespace uav_sim {
+
+RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
+  RewardTerms r;
+  if (in.reached_goal) {
+    r.goal = p.goal_reward;
+  } else if (in.crashed_or_out) {
+    r.goal = p.crash_penalty;
+  }
+  r.collision = in.collided ? p.collision_penalty : 0.0;
+  r.stability = -p.stability_coeff * (in.roll_rad * in.roll_rad + in.pitch_rad * in.pitch_rad);
+  r.smoothness = -p.smoothness_coeff * (in.velocity_world_mps - in.prev_velocity_world_mps).norm();
+  // Potential -k*d with potential 0 at terminal states: k*(d_{t-1} - gamma*d_t).
+  const double next_distance = in.terminated ? 0.0 : in.goal_distance_m;
+  r.progress = p.progress_coeff * (in.prev_goal_distance_m - p.gamma * next_distance);
+  return r;
+}
+
+}  // namespace uav_sim

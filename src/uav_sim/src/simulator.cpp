@@ -1,0 +1,278 @@
+// Simulator: episode set-up, the substep loop (controller -> rotors -> contacts -> ODE step ->
+// movers), contact/termination bookkeeping, scan and reward.
+#include "uav_sim/simulator.hpp"
+
+#include "random.hpp"
+#include "uav_sim/controller.hpp"
+#include "uav_sim/lidar.hpp"
+#include "uav_sim/quadrotor.hpp"
+#include "uav_sim/reward.hpp"
+#include "uav_sim/world.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace uav_sim {
+namespace {
+
+constexpr uint64_t kEpisodeSalt = 0x455049534F444500ULL;
+
+bool isFinite(const VehicleState& s) {
+  return s.position_m.allFinite() && s.orientation.coeffs().allFinite() && s.linear_velocity_body_mps.allFinite() &&
+         s.angular_velocity_body_radps.allFinite();
+}
+
+double yawOf(const Eigen::Matrix3d& r) { return std::atan2(r(1, 0), r(0, 0)); }
+
+}  // namespace
+
+struct Simulator::Impl {
+  explicit Impl(const SimConfig& c)
+      : config(c), controller(c.controller, c.vehicle), lidar(c.lidar) {
+    if (!(c.physics_rate_hz > 0.0) || !(c.control_rate_hz > 0.0)) {
+      throw std::invalid_argument("physics_rate_hz and control_rate_hz must be positive");
+    }
+    const double ratio = c.physics_rate_hz / c.control_rate_hz;
+    substeps = static_cast<int>(std::lround(ratio));
+    if (substeps < 1 || std::abs(ratio - substeps) > 1e-9) {
+      throw std::invalid_argument("physics_rate_hz must be an integer multiple of control_rate_hz");
+    }
+    dt_s = 1.0 / c.physics_rate_hz;
+  }
+
+  const Layout& cachedLayout(int layout_id) {
+    auto it = layouts.find(layout_id);
+    if (it == layouts.end()) {
+      it = layouts.emplace(layout_id, generateLayout(layout_id, config.world, config.vehicle.collision_radius_m)).first;
+    }
+    return it->second;
+  }
+
+  double time() const { return static_cast<double>(substep_count) * dt_s; }
+
+  EpisodeStart begin(const Layout& layout, const Eigen::Vector3d& start, double yaw, const Eigen::Vector3d& goal,
+                     uint64_t seed) {
+    ensureOdeInitialised();
+    std::mt19937_64 rng(mixSeed(seed ^ kEpisodeSalt));
+    const uint64_t mover_seed = rng();
+    noise_rng.seed(rng());
+    ode_seed = static_cast<unsigned long>(rng() & 0xFFFFFFFFULL);
+    quad.reset();
+    world.reset();
+    world = std::make_unique<World>(config.world, layout, mover_seed);
+    quad = std::make_unique<Quadrotor>(world->odeWorld(), config.vehicle, start, yaw);
+    dRandSetSeed(ode_seed);
+    controller.reset(yaw);
+    setpoint = Setpoint{};
+    last_setpoint_time_s = time();
+    holding = false;
+    prev_step_contact = false;
+    contact_time_s = 0.0;
+    prev_goal_distance_m = (goal - start).norm();
+    prev_velocity_mps.setZero();
+    last = StepInfo{};
+    episode.episode_id = ++episode_counter;
+    episode.layout_id = layout.id;
+    episode.seed = seed;
+    episode.start_m = start;
+    episode.start_yaw_rad = yaw;
+    episode.goal_m = goal;
+    takeScan();
+    return episode;
+  }
+
+  void takeScan() {
+    lidar.castAnalytic(world->space(), quad->position_m(), quad->rotation(), true_ranges);
+    lidar.finishScan(true_ranges, noise_rng, time(), scan);
+  }
+
+  ControlTarget target(const Eigen::Vector3d& pos, const Eigen::Matrix3d& r) {
+    ControlTarget t;
+    if (!holding && time() - last_setpoint_time_s > config.controller.setpoint_timeout_s) {
+      holding = true;
+      hold_position_m = pos;
+    }
+    if (holding) {
+      t.hold_position = true;
+      t.hold_position_m = hold_position_m;
+      return t;
+    }
+    // base_stabilized -> odom: rotate by the current yaw only.
+    const double yaw = yawOf(r);
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    t.velocity_world_mps = Eigen::Vector3d(c * setpoint.vx_mps - s * setpoint.vy_mps,
+                                           s * setpoint.vx_mps + c * setpoint.vy_mps, setpoint.vz_mps);
+    t.yaw_rate_radps = setpoint.yaw_rate_radps;
+    return t;
+  }
+
+  const StepInfo& step() {
+    if (last.done()) throw std::logic_error("Simulator::step() after the episode ended: call reset()");
+    ensureOdeInitialised();
+    const RewardParams& rp = config.reward;
+    const WorldParams& wp = config.world;
+    bool any_contact = false;
+    bool crashed = false, out = false, goal = false;
+    const double cos_crash_tilt = std::cos(rp.crash_tilt_rad);
+    for (int k = 0; k < substeps; ++k) {
+      const Eigen::Vector3d pos = quad->position_m();
+      const Eigen::Matrix3d r = quad->rotation();
+      ControlInput in{pos, quad->velocityWorld_mps(), r, quad->state().angular_velocity_body_radps};
+      const Eigen::Vector4d cmd = controller.update(target(pos, r), in, dt_s);
+      quad->applyRotorCommands(cmd, dt_s);
+      const ContactSummary contact = world->collide(quad->geom(), quad->body());
+      // ODE's global RNG is per process: keep this simulator's stream across interleaved envs.
+      dRandSetSeed(ode_seed);
+      dWorldStep(world->odeWorld(), dt_s);
+      ode_seed = dRandGetSeed();
+      world->advanceMovers(dt_s);
+      ++substep_count;
+
+      if (contact.any) {
+        any_contact = true;
+        contact_time_s += dt_s;
+      } else {
+        contact_time_s = 0.0;
+      }
+      const VehicleState s = quad->state();
+      if (!isFinite(s)) {
+        crashed = true;  // never expected with soft contacts; ends the episode defined-ly
+        break;
+      }
+      if (crashed || out || goal) continue;  // the first terminal cause wins
+      const Eigen::Matrix3d rn = s.orientation.toRotationMatrix();
+      if (contact.floor || contact_time_s >= rp.crash_contact_s - 0.5 * dt_s || rn(2, 2) < cos_crash_tilt) {
+        crashed = true;
+      } else if (s.position_m.x() < 0.0 || s.position_m.x() > wp.length_m || s.position_m.z() > wp.height_m ||
+                 std::abs(s.position_m.y()) > 0.5 * wp.width_m) {
+        out = true;
+      } else if ((s.position_m - episode.goal_m).norm() <= rp.goal_radius_m) {
+        goal = true;
+      }
+    }
+    if (isFinite(quad->state())) takeScan();
+
+    StepInfo info;
+    info.step = last.step + 1;
+    info.in_contact = any_contact;
+    info.collided = any_contact && !prev_step_contact;
+    info.crashed = crashed;
+    info.out_of_bounds = out;
+    info.reached_goal = goal;
+    info.terminated = crashed || out || goal;
+    info.truncated = !info.terminated && info.step >= rp.t_max_steps;
+    prev_step_contact = any_contact;
+
+    const VehicleState s = quad->state();
+    const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
+    RewardInputs ri;
+    ri.prev_goal_distance_m = prev_goal_distance_m;
+    ri.goal_distance_m = (s.position_m - episode.goal_m).norm();
+    ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
+    ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
+    ri.velocity_world_mps = r * s.linear_velocity_body_mps;
+    ri.prev_velocity_world_mps = prev_velocity_mps;
+    ri.collided = info.collided;
+    ri.reached_goal = goal;
+    ri.crashed_or_out = crashed || out;
+    ri.terminated = info.terminated;
+    info.reward = computeReward(rp, ri);
+    prev_goal_distance_m = ri.goal_distance_m;
+    prev_velocity_mps = ri.velocity_world_mps;
+    last = info;
+    return last;
+  }
+
+  SimConfig config;
+  int substeps = 20;
+  double dt_s = 0.0025;
+  std::map<int, Layout> layouts;  // generated once per id (ordered: deterministic iteration)
+  std::unique_ptr<World> world;   // declared before quad: quad's body is destroyed first
+  std::unique_ptr<Quadrotor> quad;
+  Controller controller;
+  Lidar lidar;
+  std::mt19937_64 noise_rng;
+  unsigned long ode_seed = 0;
+  BeamRanges true_ranges{};
+  LidarScan scan;
+  StepInfo last;
+  EpisodeStart episode;
+  uint64_t substep_count = 0;
+  uint32_t episode_counter = 0;
+  Setpoint setpoint;
+  double last_setpoint_time_s = 0.0;
+  bool holding = false;
+  Eigen::Vector3d hold_position_m = Eigen::Vector3d::Zero();
+  uint64_t rejected = 0;
+  bool prev_step_contact = false;
+  double contact_time_s = 0.0;
+  double prev_goal_distance_m = 0.0;
+  Eigen::Vector3d prev_velocity_mps = Eigen::Vector3d::Zero();
+};
+
+Simulator::Simulator(const SimConfig& config) : impl_(std::make_unique<Impl>(config)) { reset(0, 0); }
+
+Simulator::~Simulator() = default;
+
+EpisodeStart Simulator::reset(int layout_id, uint64_t seed) {
+  if (!isValidLayout(layout_id)) throw std::invalid_argument("invalid layout id " + std::to_string(layout_id));
+  const Layout& layout = impl_->cachedLayout(layout_id);
+  const WorldParams& w = impl_->config.world;
+  std::mt19937_64 rng(mixSeed(seed) ^ mixSeed(static_cast<uint64_t>(layout_id)));
+  const double start_y = uniform(rng, -kEndpointJitterY_m, kEndpointJitterY_m);
+  const double goal_y = uniform(rng, -kEndpointJitterY_m, kEndpointJitterY_m);
+  return impl_->begin(layout, Eigen::Vector3d(w.start_x_m, start_y, w.start_altitude_m), 0.0,
+                      Eigen::Vector3d(w.goal_x_m, goal_y, w.start_altitude_m), seed);
+}
+
+EpisodeStart Simulator::reset(const CustomEpisode& custom, uint64_t seed) {
+  return impl_->begin(custom.layout, custom.start_m, custom.start_yaw_rad, custom.goal_m, seed);
+}
+
+bool Simulator::setSetpoint(const Setpoint& sp) {
+  const double v[4] = {sp.vx_mps, sp.vy_mps, sp.vz_mps, sp.yaw_rate_radps};
+  for (const double x : v) {
+    if (!std::isfinite(x) || std::abs(x) > impl_->config.controller.absurd_setpoint_limit) {
+      ++impl_->rejected;
+      return false;
+    }
+  }
+  impl_->setpoint = impl_->controller.limitSetpoint(sp);
+  impl_->last_setpoint_time_s = impl_->time();
+  impl_->holding = false;
+  return true;
+}
+
+const StepInfo& Simulator::step() { return impl_->step(); }
+const LidarScan& Simulator::scan() const { return impl_->scan; }
+VehicleState Simulator::state() const { return impl_->quad->state(); }
+const StepInfo& Simulator::lastStep() const { return impl_->last; }
+const EpisodeStart& Simulator::episode() const { return impl_->episode; }
+double Simulator::time_s() const { return impl_->time(); }
+bool Simulator::holdingPosition() const { return impl_->holding; }
+uint64_t Simulator::rejectedSetpoints() const { return impl_->rejected; }
+const SimConfig& Simulator::config() const { return impl_->config; }
+const Layout& Simulator::layout() const { return impl_->world->layout(); }
+Eigen::Vector4d Simulator::rotorSpeeds_radps() const { return impl_->quad->rotorSpeeds_radps(); }
+double Simulator::totalThrust_N() const { return impl_->quad->totalThrust_N(); }
+int Simulator::substepsPerStep() const { return impl_->substeps; }
+
+std::vector<Eigen::Vector2d> Simulator::moverPositions_m() const {
+  std::vector<Eigen::Vector2d> out;
+  for (size_t i = 0; i < impl_->world->layout().movers.size(); ++i) {
+    out.push_back(impl_->world->moverPosition_m(static_cast<int>(i)));
+  }
+  return out;
+}
+
+void Simulator::placeVehicle(const VehicleState& state) {
+  ensureOdeInitialised();
+  impl_->quad->setState(state);
+  impl_->takeScan();
+}
+
+}  // namespace uav_sim

@@ -143,10 +143,10 @@ class StreamState:
     """Memory of one stream for `PolicyNet.step`; reset at an episode start (and at t_max)."""
     h: Optional[Tensor]  # (H,)
     c: Optional[Tensor]  # (H,)
-    keys: Optional[Tensor]  # (n_layers, W-1, n_heads, head_dim) ring buffer
+    keys: Optional[Tensor]  # (n_layers, n_heads, W, head_dim) ring: W-1 past steps + the current one
     values: Optional[Tensor]
-    count: int = 0  # valid cached steps, <= W-1
-    head: int = 0  # next ring slot to write
+    count: int = 0  # valid past steps in the ring, <= W-1
+    head: int = 0  # ring slot of the next step
     step: int = 0  # episode step index of the next observation
     started: bool = field(default=False)
 
@@ -372,8 +372,8 @@ class PolicyNet(nn.Module):
             st.h = ref.new_zeros(c.lstm_hidden)
             st.c = ref.new_zeros(c.lstm_hidden)
         if c.has_transformer:
-            st.keys = ref.new_zeros(c.n_layers, c.window - 1, c.n_heads, c.head_dim)
-            st.values = ref.new_zeros(c.n_layers, c.window - 1, c.n_heads, c.head_dim)
+            st.keys = ref.new_zeros(c.n_layers, c.n_heads, c.window, c.head_dim)
+            st.values = ref.new_zeros(c.n_layers, c.n_heads, c.window, c.head_dim)
         return st
 
     def reset_state(self, st: StreamState) -> None:
@@ -387,61 +387,77 @@ class PolicyNet(nn.Module):
     def step(self, obs: Tensor, start: bool, st: StreamState) -> StepOutput:
         """One observation (obs_dim,) of one stream; updates `st` in place. A stream is reset
         when `start` is set, on its first call, and when it reaches t_max steps (pe has no row
-        t_max; the node resets its memory there too). Call under torch.no_grad()."""
+        t_max; the node resets its memory there too). Call under torch.no_grad().
+
+        Matrix-vector products use addmv: F.linear on a vector costs 3-4x more in torch 1.13."""
         c = self.config
         if start or not st.started or st.step >= c.t_max:
             self.reset_state(st)
             st.started = True
         x = self.normalise(obs)
         for m in self.encoder:
-            x = m(x)
+            x = _mv(m, x).relu_() if isinstance(m, nn.Linear) else x
         e = x
         h_lstm = h_trans = None
         if c.has_lstm:
             lstm = self.lstm
-            gates = F.linear(e, lstm.weight_ih_l0, lstm.bias_ih_l0) + F.linear(st.h, lstm.weight_hh_l0, lstm.bias_hh_l0)
-            i, f, g, o = gates.chunk(4)
-            c_new = torch.sigmoid(f) * st.c + torch.sigmoid(i) * torch.tanh(g)
-            h_new = torch.sigmoid(o) * torch.tanh(c_new)
-            st.c.copy_(c_new)
-            st.h.copy_(h_new)
-            h_lstm = h_new
+            gates = torch.addmv(lstm.bias_ih_l0, lstm.weight_ih_l0, e)
+            gates.add_(lstm.bias_hh_l0).addmv_(lstm.weight_hh_l0, st.h)
+            i, f, _, o = gates.sigmoid().chunk(4)  # torch gate order i, f, g, o
+            g = gates[2 * c.lstm_hidden:3 * c.lstm_hidden].tanh()
+            st.c.mul_(f).addcmul_(i, g)
+            torch.mul(o, st.c.tanh(), out=st.h)
+            h_lstm = st.h
         if c.has_transformer:
             h_trans = self._transformer_step(e + self.pe[st.step], st)
         st.step += 1
+        gate = None
         if c.variant == "mlp":
-            h, g = e, None
+            h = e
+        elif c.variant == "lstm":
+            h = h_lstm
+        elif c.variant == "transformer":
+            h = h_trans
         else:
-            h, g = self._fuse(h_lstm, h_trans)
-        return StepOutput(mean=self.actor_mean(h), log_std=self.clamped_log_std(),
-                          value=self.critic(h)[0], gate_mean=None if g is None else g.mean())
+            p_l = _mv(self.proj_lstm, h_lstm)
+            p_t = _mv(self.proj_trans, h_trans)
+            if c.fusion == "gate":
+                gate = _mv(self.gate, torch.cat([p_l, p_t])).sigmoid_()
+                h = p_t + gate * (p_l - p_t)
+            elif c.fusion == "sum":
+                h = p_l + p_t
+            else:
+                h = _mv(self.fuse, torch.cat([p_l, p_t])).relu_()
+        return StepOutput(mean=_mv(self.actor_mean, h), log_std=self.clamped_log_std(),
+                          value=_mv(self.critic, h)[0], gate_mean=None if gate is None else gate.mean())
 
     def _transformer_step(self, x: Tensor, st: StreamState) -> Tensor:
+        """Ring of W slots per layer: the new token's key/value goes into slot `head`, then the
+        query attends to the valid slots (the W-1 previous steps of the episode and itself)."""
         c = self.config
         d, heads, hd = c.d_model, c.n_heads, c.head_dim
-        n = st.count
+        valid = st.count + 1
         scale = 1.0 / math.sqrt(hd)
         for k, layer in enumerate(self.transformer.layers):
             attn = layer.self_attn
-            qkv = F.linear(x, attn.in_proj_weight, attn.in_proj_bias)
-            q = qkv[:d].view(heads, hd)
-            key = qkv[d:2 * d].view(heads, hd)
-            val = qkv[2 * d:].view(heads, hd)
-            keys = torch.cat([st.keys[k, :n], key[None]], dim=0)  # (n+1, heads, hd)
-            vals = torch.cat([st.values[k, :n], val[None]], dim=0)
-            scores = torch.einsum("hd,nhd->hn", q * scale, keys)
-            weights = torch.softmax(scores, dim=-1)
-            ctx = torch.einsum("hn,nhd->hd", weights, vals).reshape(d)
-            x = F.layer_norm(x + F.linear(ctx, attn.out_proj.weight, attn.out_proj.bias), (d,),
-                             layer.norm1.weight, layer.norm1.bias, layer.norm1.eps)
-            ff = F.linear(F.relu(F.linear(x, layer.linear1.weight, layer.linear1.bias)),
-                          layer.linear2.weight, layer.linear2.bias)
+            qkv = torch.addmv(attn.in_proj_bias, attn.in_proj_weight, x).view(3, heads, hd)
+            st.keys[k, :, st.head] = qkv[1]
+            st.values[k, :, st.head] = qkv[2]
+            keys = st.keys[k, :, :valid]  # (heads, valid, hd)
+            scores = torch.bmm(keys, (qkv[0] * scale).unsqueeze(-1))  # (heads, valid, 1)
+            weights = torch.softmax(scores, dim=1)
+            ctx = torch.bmm(weights.transpose(1, 2), st.values[k, :, :valid]).view(d)  # (heads, 1, hd)
+            x = F.layer_norm(x + _mv(attn.out_proj, ctx), (d,), layer.norm1.weight, layer.norm1.bias,
+                             layer.norm1.eps)
+            ff = _mv(layer.linear2, _mv(layer.linear1, x).relu_())
             x = F.layer_norm(x + ff, (d,), layer.norm2.weight, layer.norm2.bias, layer.norm2.eps)
-            st.keys[k, st.head] = key
-            st.values[k, st.head] = val
-        st.head = (st.head + 1) % (c.window - 1)
-        st.count = min(n + 1, c.window - 1)
+        st.head = (st.head + 1) % c.window
+        st.count = min(valid, c.window - 1)
         return x
+
+
+def _mv(layer: nn.Linear, x: Tensor) -> Tensor:
+    return torch.addmv(layer.bias, layer.weight, x)
 
 
 @torch.no_grad()

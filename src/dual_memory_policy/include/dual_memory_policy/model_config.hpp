@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dual_memory_policy {
 
@@ -22,7 +23,7 @@ struct ModelConfig {
   Fusion fusion = Fusion::kGate;
   int obs_dim = kObsDim;
   int act_dim = kActDim;
-  std::array<int, 2> encoder_sizes{256, 128};
+  std::vector<int> encoder_sizes{256, 128};  // encoder.{2i}: Linear + ReLU each
   int lstm_hidden = 128;
   int d_model = 128;
   int n_heads = 4;

@@ -66,7 +66,7 @@ class PolicyBatch {
   ModelConfig config_;
   int num_streams_;
   Eigen::VectorXf obs_mean_, obs_std_;  // (369)
-  Linear encoder0_, encoder1_;          // 369 -> 256 -> 128, ReLU after each
+  std::vector<Linear> encoder_;         // 369 -> 256 -> 128, ReLU after each
   LstmCell lstm_;
   Eigen::MatrixXf pe_;  // (d, t_max): column p is pe[p]
   std::vector<StreamingEncoderLayer> layers_;
@@ -76,8 +76,7 @@ class PolicyBatch {
 
   std::vector<int> step_index_, slot_, count_;  // per stream
   Eigen::MatrixXf x_;       // (369, N) normalised observation
-  Eigen::MatrixXf enc0_;    // (256, N)
-  Eigen::MatrixXf e_;       // (128, N) embedding e_t
+  std::vector<Eigen::MatrixXf> enc_;  // (256, N), (128, N): the last is the embedding e_t
   Eigen::MatrixXf trans_;   // (d, N) Transformer stream (e_t + pe, then each layer in place)
   Eigen::MatrixXf cat_;     // (2d, N) [pL; pT]
   Eigen::MatrixXf gate_;    // (d, N) g

@@ -18,18 +18,20 @@ PolicyBatch::PolicyBatch(const WeightFile& weights, int num_streams)
   if (num_streams < 1) throw std::invalid_argument("PolicyBatch needs at least one stream");
   const ModelConfig& c = config_;
   const int n = num_streams;
-  const int e0 = c.encoder_sizes[0];
-  const int e1 = c.encoder_sizes[1];
+  const int e1 = c.embeddingSize();
   const int d = c.d_model;
 
   obs_mean_ = Eigen::Map<const Eigen::VectorXf>(weights.data("obs_mean"), c.obs_dim);
   obs_std_ = Eigen::Map<const Eigen::VectorXf>(weights.data("obs_std"), c.obs_dim);
-  encoder0_ = Linear(weights.data("encoder.0.weight"), weights.data("encoder.0.bias"), e0,
-                     c.obs_dim);
-  encoder1_ = Linear(weights.data("encoder.2.weight"), weights.data("encoder.2.bias"), e1, e0);
   x_.resize(c.obs_dim, n);
-  enc0_.resize(e0, n);
-  e_.resize(e1, n);
+  int width = c.obs_dim;
+  for (size_t i = 0; i < c.encoder_sizes.size(); ++i) {
+    const std::string p = "encoder." + std::to_string(2 * i) + ".";
+    encoder_.emplace_back(weights.data(p + "weight"), weights.data(p + "bias"),
+                          c.encoder_sizes[i], width);
+    enc_.emplace_back(c.encoder_sizes[i], n);
+    width = c.encoder_sizes[i];
+  }
 
   if (c.hasLstm()) {
     lstm_ = LstmCell(weights.data("lstm.weight_ih_l0"), weights.data("lstm.weight_hh_l0"),
@@ -110,7 +112,7 @@ void PolicyBatch::resetStream(int stream) noexcept {
 
 const Eigen::MatrixXf& PolicyBatch::headInput() const noexcept {
   switch (config_.variant) {
-    case Variant::kMlp: return e_;
+    case Variant::kMlp: return enc_.back();
     case Variant::kLstm: return lstm_.hidden();
     case Variant::kTransformer: return trans_;
     case Variant::kDual: break;
@@ -144,14 +146,15 @@ void PolicyBatch::step(const float* obs, PolicyOutput* out) noexcept {
                    .min(c.obs_clip);
 
   // Encoder: (256, 369) x (369, N) -> ReLU -> (128, 256) x (256, N) -> ReLU = e_t
-  encoder0_.forward(x_, enc0_);
-  enc0_ = enc0_.cwiseMax(0.0f);
-  encoder1_.forward(enc0_, e_);
-  e_ = e_.cwiseMax(0.0f);
+  for (size_t i = 0; i < encoder_.size(); ++i) {
+    encoder_[i].forward(i == 0 ? x_ : enc_[i - 1], enc_[i]);
+    enc_[i] = enc_[i].cwiseMax(0.0f);
+  }
+  const Eigen::MatrixXf& e = enc_.back();
 
-  if (c.hasLstm()) lstm_.forward(e_);  // hL = h_t: (H, N)
+  if (c.hasLstm()) lstm_.forward(e);  // hL = h_t: (H, N)
   if (c.hasTransformer()) {
-    for (int s = 0; s < n; ++s) trans_.col(s) = e_.col(s) + pe_.col(step_index_[s]);
+    for (int s = 0; s < n; ++s) trans_.col(s) = e.col(s) + pe_.col(step_index_[s]);
     for (auto& layer : layers_) layer.forwardInPlace(trans_, slot_.data(), count_.data());
   }
 
@@ -164,8 +167,9 @@ void PolicyBatch::step(const float* obs, PolicyOutput* out) noexcept {
       case Fusion::kGate:
         fusion_.forward(cat_, gate_);  // (d, 2d) x (2d, N)
         gate_.array() = gate_.array().logistic();
-        fused_.array() = gate_.array() * cat_.topRows(d).array() +
-                         (1.0f - gate_.array()) * cat_.bottomRows(d).array();
+        // h = pT + g * (pL - pT), the torch step's form of g*pL + (1-g)*pT
+        fused_.array() = cat_.bottomRows(d).array() +
+                         gate_.array() * (cat_.topRows(d).array() - cat_.bottomRows(d).array());
         break;
       case Fusion::kSum:
         fused_ = cat_.topRows(d) + cat_.bottomRows(d);

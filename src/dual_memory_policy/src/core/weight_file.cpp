@@ -148,14 +148,15 @@ ModelConfig parseConfig(const json& h) {
   requireEqual("act_dim", c.act_dim, kActDim);
 
   const json& enc = key(h, "encoder_sizes");
-  if (!enc.is_array() || enc.size() != 2) {
-    fail("header: \"encoder_sizes\" must be an array of 2 integers, found " + enc.dump());
+  if (!enc.is_array() || enc.empty()) {
+    fail("header: \"encoder_sizes\" must be a non-empty array of integers, found " + enc.dump());
   }
-  for (size_t i = 0; i < 2; ++i) {
-    if (!enc[i].is_number_integer() || enc[i].get<int64_t>() < 1) {
+  c.encoder_sizes.clear();
+  for (const json& size : enc) {
+    if (!size.is_number_integer() || size.get<int64_t>() < 1 || size.get<int64_t>() > 65536) {
       fail("header: \"encoder_sizes\" must hold positive integers, found " + enc.dump());
     }
-    c.encoder_sizes[i] = enc[i].get<int>();
+    c.encoder_sizes.push_back(size.get<int>());
   }
   c.lstm_hidden = static_cast<int>(intKey(h, "lstm_hidden", 1));
   c.d_model = static_cast<int>(intKey(h, "d_model", 1));
@@ -169,7 +170,7 @@ ModelConfig parseConfig(const json& h) {
          std::to_string(c.n_heads));
   }
   if (c.hasTransformer() && c.embeddingSize() != c.d_model) {
-    fail("header: encoder_sizes[1] (" + std::to_string(c.embeddingSize()) +
+    fail("header: encoder_sizes[-1] (" + std::to_string(c.embeddingSize()) +
          ") must equal d_model (" + std::to_string(c.d_model) + ") for e_t + pe");
   }
 
@@ -227,6 +228,11 @@ std::vector<TensorEntry> parseTensorList(const json& h) {
     const json& t = list[i];
     const std::string where = "header: tensors[" + std::to_string(i) + "]";
     if (!t.is_object()) fail(where + " must be an object");
+    for (auto it = t.begin(); it != t.end(); ++it) {
+      if (it.key() != "name" && it.key() != "shape" && it.key() != "offset") {
+        fail(where + ": unexpected key \"" + it.key() + "\"");
+      }
+    }
     TensorEntry e;
     e.name = stringKey(t, "name", where);
     if (!seen.insert(e.name).second) fail("tensor \"" + e.name + "\" is listed twice");
@@ -334,16 +340,21 @@ std::string sha256Hex(const uint8_t* data, size_t size) {
 }
 
 std::map<std::string, Shape> expectedModelTensors(const ModelConfig& c) {
-  const int64_t e0 = c.encoder_sizes[0], e1 = c.encoder_sizes[1];
+  const int64_t e1 = c.embeddingSize();
   const int64_t hid = c.lstm_hidden, d = c.d_model, ff = c.ff_dim, a = c.act_dim;
   std::map<std::string, Shape> t = {
       {"obs_mean", {c.obs_dim}},          {"obs_std", {c.obs_dim}},
-      {"encoder.0.weight", {e0, c.obs_dim}}, {"encoder.0.bias", {e0}},
-      {"encoder.2.weight", {e1, e0}},     {"encoder.2.bias", {e1}},
       {"actor_mean.weight", {a, c.headInputSize()}}, {"actor_mean.bias", {a}},
       {"actor_logstd", {a}},
       {"critic.weight", {1, c.headInputSize()}}, {"critic.bias", {1}},
   };
+  int64_t width = c.obs_dim;
+  for (size_t i = 0; i < c.encoder_sizes.size(); ++i) {
+    const std::string p = "encoder." + std::to_string(2 * i) + ".";  // a ReLU sits between
+    t[p + "weight"] = {c.encoder_sizes[i], width};
+    t[p + "bias"] = {c.encoder_sizes[i]};
+    width = c.encoder_sizes[i];
+  }
   if (c.hasLstm()) {
     t["lstm.weight_ih_l0"] = {4 * hid, e1};
     t["lstm.weight_hh_l0"] = {4 * hid, hid};
@@ -424,12 +435,25 @@ WeightFile WeightFile::parseAndCheckStructure(const std::vector<uint8_t>& bytes)
          std::to_string(kPreambleBytes + header_len));
   }
   json header;
+  // nlohmann keeps the last of duplicate keys silently; a duplicate is a malformed header here.
+  std::vector<std::set<std::string>> open_objects;
+  std::string duplicate_key;
+  const json::parser_callback_t track_keys = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) open_objects.emplace_back();
+    if (event == json::parse_event_t::object_end) open_objects.pop_back();
+    if (event == json::parse_event_t::key && !open_objects.back().insert(parsed.get<std::string>()).second &&
+        duplicate_key.empty()) {
+      duplicate_key = parsed.get<std::string>();
+    }
+    return true;
+  };
   try {
     header = json::parse(bytes.begin() + kPreambleBytes,
-                         bytes.begin() + kPreambleBytes + header_len);
+                         bytes.begin() + kPreambleBytes + header_len, track_keys);
   } catch (const json::exception& e) {
     fail(std::string("header JSON does not parse: ") + e.what());
   }
+  if (!duplicate_key.empty()) fail("header: duplicate key \"" + duplicate_key + "\"");
 
   WeightFile file;
   try {

@@ -4,7 +4,8 @@ find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msg
 add_message_files(FILES EpisodeStep.msg)
 add_service_files(FILES ResetEpisode.srv ReloadWeights.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+catkin_package(INCLUDE_DIRS include LIBRARIES uav_nav_lcm
+  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 # ---- LCM types (lcm/*.lcm), generated at build time, never checked in -----------------------
 # C++ with Debian's lcm-gen (matches Debian's liblcm); Python with the PyPI wheel's lcm-gen in the
@@ -39,3 +40,31 @@ add_custom_command(
   DEPENDS ${_lcm_srcs}
   COMMENT "lcm-gen: ${LCM_TYPES}")
 add_custom_target(uav_nav_msgs_lcm ALL DEPENDS ${_lcm_outputs})
+
+# ---- uav_nav_lcm: producer side of the LCM protocol (docs/lcm_protocol.md) -------------------
+# HMAC envelopes (OpenSSL), ChunkWriter, announce receiver; no ROS headers.
+find_package(OpenSSL REQUIRED)
+find_library(LCM_LIBRARY lcm)
+if(NOT LCM_LIBRARY)
+  message(FATAL_ERROR "liblcm (Debian liblcm-dev) not found: run scripts/setup.sh")
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_library(uav_nav_lcm src/envelope.cpp src/chunk_writer.cpp src/announce_receiver.cpp)
+target_include_directories(uav_nav_lcm PUBLIC include "${_lcm_cpp_dir}")
+target_compile_options(uav_nav_lcm PRIVATE -Wall -Wextra)
+target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto)
+add_dependencies(uav_nav_lcm uav_nav_msgs_lcm)
+
+add_executable(lcm_interop_probe src/lcm_interop_probe.cpp)
+target_compile_options(lcm_interop_probe PRIVATE -Wall -Wextra)
+target_link_libraries(lcm_interop_probe uav_nav_lcm)
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_uav_nav_lcm test/test_main.cpp test/test_envelope.cpp test/test_chunk_writer.cpp
+    test/test_announce_receiver.cpp)
+  if(TARGET test_uav_nav_lcm)
+    target_compile_options(test_uav_nav_lcm PRIVATE -Wall -Wextra)
+    target_link_libraries(test_uav_nav_lcm uav_nav_lcm)
+  endif()
+endif()

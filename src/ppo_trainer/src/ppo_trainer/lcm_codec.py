@@ -1,0 +1,300 @@
+"""The LCM wire protocol of docs/lcm_protocol.md: signed envelopes, rollout chunks, announces.
+
+Everything here is pure bytes <-> dataclasses (no sockets). The envelope's HMAC-SHA256 is
+checked before the payload is decoded; a chunk's observations become one read-only numpy view
+of the payload (`numpy.frombuffer`), no per-value copy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import io
+import math
+import struct
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+
+from uavnav import policy_announce, rollout_chunk, signed_envelope
+
+SCHEMA_VERSION = 1
+TAG_BYTES = 32
+MAX_CHUNK_STEPS = 32
+ACT_DIM = 4
+N_TERMS = 5
+DEFAULT_PREFIX = "UAVNAV_"
+DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
+MIN_KEY_BYTES = 16
+
+# rollout_chunk.end_reason
+END_NONE, END_GOAL, END_CRASH, END_OUT_OF_BOUNDS, END_TIME_LIMIT, END_PRODUCER = range(6)
+_TERMINAL_REASONS = (END_GOAL, END_CRASH, END_OUT_OF_BOUNDS)
+_TRUNCATING_REASONS = (END_TIME_LIMIT, END_PRODUCER)
+
+_ENV_FINGERPRINT = signed_envelope._get_packed_fingerprint()
+_ENV_HEAD = struct.Struct(">hiqi")  # schema_version, key_id, session_id, payload_length
+_SESSION = struct.Struct(">q")
+
+
+class EnvelopeError(ValueError):
+    """A message that is not a well-formed envelope (kind "decode") or fails its tag ("bad_tag")."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+class PayloadError(ValueError):
+    """A payload with a valid tag that does not decode into a valid message."""
+
+
+def rollout_channel(prefix: str = DEFAULT_PREFIX) -> str:
+    return prefix + "ROLLOUT"
+
+
+def policy_channel(prefix: str = DEFAULT_PREFIX) -> str:
+    return prefix + "POLICY"
+
+
+# ----- keys -----
+def read_key_file(path: str) -> bytes:
+    """The shared key: hex digits in a text file (whitespace ignored), at least 16 bytes."""
+    try:
+        with open(path, "r", encoding="ascii") as f:
+            text = "".join(f.read().split())
+    except (OSError, UnicodeDecodeError) as e:
+        raise ValueError(f"HMAC key file {path}: {e}") from e
+    try:
+        key = bytes.fromhex(text)
+    except ValueError as e:
+        raise ValueError(f"HMAC key file {path}: not hex digits ({e})") from e
+    if len(key) < MIN_KEY_BYTES:
+        raise ValueError(f"HMAC key file {path}: {len(key)} bytes, need at least {MIN_KEY_BYTES}")
+    return key
+
+
+def key_id_for(key: bytes) -> int:
+    """Public fingerprint of a key (first 4 bytes of its SHA-256, signed big-endian): tells a
+    receiver which key a sender used without revealing it."""
+    return struct.unpack(">i", hashlib.sha256(key).digest()[:4])[0]
+
+
+# ----- envelope -----
+def envelope_tag(key: bytes, channel: str, session_id: int, payload: bytes) -> bytes:
+    mac = hmac.new(key, digestmod=hashlib.sha256)
+    mac.update(channel.encode("utf-8"))
+    mac.update(_SESSION.pack(session_id))
+    mac.update(payload)
+    return mac.digest()
+
+
+def seal(key: bytes, channel: str, session_id: int, payload: bytes) -> bytes:
+    """The encoded signed_envelope carrying payload on channel."""
+    env = signed_envelope()
+    env.schema_version = SCHEMA_VERSION
+    env.key_id = key_id_for(key)
+    env.session_id = session_id
+    env.payload_length = len(payload)
+    env.payload = payload
+    env.tag = envelope_tag(key, channel, session_id, payload)
+    return env.encode()
+
+
+def open_envelope(key: bytes, channel: str, data: bytes) -> Tuple[int, bytes]:
+    """(session_id, payload) of a message received on channel; EnvelopeError otherwise. The tag
+    is compared in constant time before anything of the payload is looked at."""
+    if len(data) < 8 + _ENV_HEAD.size + TAG_BYTES:
+        raise EnvelopeError("decode", f"{len(data)} bytes is shorter than an empty envelope")
+    if data[:8] != _ENV_FINGERPRINT:
+        raise EnvelopeError("decode", "not a signed_envelope (type fingerprint mismatch)")
+    schema, key_id, session_id, length = _ENV_HEAD.unpack_from(data, 8)
+    start = 8 + _ENV_HEAD.size
+    if length < 0 or len(data) != start + length + TAG_BYTES:
+        raise EnvelopeError("decode", f"payload_length {length} does not match the {len(data)}-byte message")
+    if schema != SCHEMA_VERSION:
+        raise EnvelopeError("decode", f"envelope schema {schema}, expected {SCHEMA_VERSION}")
+    payload = data[start:start + length]
+    tag = data[start + length:]
+    if not hmac.compare_digest(tag, envelope_tag(key, channel, session_id, payload)):
+        mine = key_id_for(key)
+        hint = "" if key_id == mine else f" (signed with key id {key_id}, ours is {mine})"
+        raise EnvelopeError("bad_tag", "HMAC tag mismatch" + hint)
+    return session_id, payload
+
+
+# ----- rollout chunk -----
+@dataclass
+class Chunk:
+    producer_id: int
+    run_id: int
+    episode_id: int
+    sequence: int
+    first_step: int
+    memory_start: int
+    policy_version: int
+    obs: np.ndarray  # (n, obs_dim) float32
+    u: np.ndarray  # (n, 4) float32
+    log_prob: np.ndarray  # (n,) float32
+    value: np.ndarray  # (n,) float32
+    reward: np.ndarray  # (n,) float32, raw
+    reward_terms: np.ndarray  # (n, 5) float32, raw
+    collided: np.ndarray  # (n,) bool
+    terminated: np.ndarray  # (n,) bool
+    truncated: np.ndarray  # (n,) bool
+    end_reason: int = END_NONE
+    lstm_h: Optional[np.ndarray] = None  # (H,) before the first step, None without an LSTM
+    lstm_c: Optional[np.ndarray] = None
+    bootstrap_value: float = math.nan
+
+    @property
+    def n(self) -> int:
+        return int(self.obs.shape[0])
+
+    @property
+    def end_step(self) -> int:
+        """Episode step index just after the chunk's last step."""
+        return self.first_step + self.n
+
+    @property
+    def ends_episode(self) -> bool:
+        return self.end_reason != END_NONE
+
+
+def encode_chunk(c: Chunk) -> bytes:
+    m = rollout_chunk()
+    m.schema_version = SCHEMA_VERSION
+    m.producer_id, m.run_id, m.episode_id, m.sequence = c.producer_id, c.run_id, c.episode_id, c.sequence
+    m.first_step, m.memory_start, m.policy_version = c.first_step, c.memory_start, c.policy_version
+    m.n = c.n
+    m.obs_dim = int(c.obs.shape[1])
+    m.obs = np.ascontiguousarray(c.obs, dtype="<f4").tobytes()
+    m.obs_length = len(m.obs)
+    m.u = np.asarray(c.u, dtype=np.float32).tolist()
+    m.log_prob = np.asarray(c.log_prob, dtype=np.float32).tolist()
+    m.value = np.asarray(c.value, dtype=np.float32).tolist()
+    m.reward = np.asarray(c.reward, dtype=np.float32).tolist()
+    m.reward_terms = np.asarray(c.reward_terms, dtype=np.float32).tolist()
+    m.collided = [bool(x) for x in c.collided]
+    m.terminated = [bool(x) for x in c.terminated]
+    m.truncated = [bool(x) for x in c.truncated]
+    m.end_reason = c.end_reason
+    h = np.zeros(0, np.float32) if c.lstm_h is None else np.asarray(c.lstm_h, dtype=np.float32)
+    cc = np.zeros(0, np.float32) if c.lstm_c is None else np.asarray(c.lstm_c, dtype=np.float32)
+    m.lstm_dim = int(h.shape[0])
+    m.lstm_h, m.lstm_c = h.tolist(), cc.tolist()
+    m.bootstrap_value = float(c.bootstrap_value)
+    return m.encode()
+
+
+def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
+    """A validated Chunk, or PayloadError naming what is wrong."""
+    buf = io.BytesIO(payload)
+    try:
+        m = rollout_chunk.decode(buf)
+    except Exception as e:  # the generated decoder raises ValueError or struct.error
+        raise PayloadError(f"rollout_chunk does not decode: {e}") from e
+    if buf.tell() != len(payload):
+        raise PayloadError(f"rollout_chunk: {len(payload) - buf.tell()} bytes after the message")
+    if m.schema_version != SCHEMA_VERSION:
+        raise PayloadError(f"rollout_chunk schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    n = m.n
+    if not 1 <= n <= MAX_CHUNK_STEPS:
+        raise PayloadError(f"n = {n}, expected 1..{MAX_CHUNK_STEPS}")
+    if m.obs_dim != obs_dim or m.obs_length != n * obs_dim * 4 or len(m.obs) != m.obs_length:
+        raise PayloadError(f"obs: dim {m.obs_dim} length {len(m.obs)}, expected dim {obs_dim} "
+                           f"length {n * obs_dim * 4}")
+    if not 0 <= m.memory_start <= m.first_step:
+        raise PayloadError(f"memory_start {m.memory_start} outside [0, first_step {m.first_step}]")
+    if m.policy_version < 0:
+        raise PayloadError(f"policy_version {m.policy_version} < 0")
+    obs = np.frombuffer(m.obs, dtype="<f4").reshape(n, obs_dim)
+    u = np.asarray(m.u, dtype=np.float32).reshape(n, ACT_DIM)
+    log_prob = np.asarray(m.log_prob, dtype=np.float32)
+    value = np.asarray(m.value, dtype=np.float32)
+    reward = np.asarray(m.reward, dtype=np.float32)
+    terms = np.asarray(m.reward_terms, dtype=np.float32).reshape(n, N_TERMS)
+    lstm_h = lstm_c = None
+    if m.lstm_dim > 0:
+        lstm_h = np.asarray(m.lstm_h, dtype=np.float32)
+        lstm_c = np.asarray(m.lstm_c, dtype=np.float32)
+    elif m.lstm_dim < 0:
+        raise PayloadError(f"lstm_dim {m.lstm_dim} < 0")
+    numbers = [obs, u, log_prob, value, reward, terms] + ([lstm_h, lstm_c] if lstm_h is not None else [])
+    if not all(np.isfinite(a).all() for a in numbers):
+        raise PayloadError("non-finite value in obs, u, log_prob, value, reward, terms or LSTM state")
+    terminated = np.asarray(m.terminated, dtype=bool)
+    truncated = np.asarray(m.truncated, dtype=bool)
+    if terminated[:-1].any() or truncated[:-1].any():
+        raise PayloadError("terminated/truncated before the chunk's last step")
+    if terminated[-1] and truncated[-1]:
+        raise PayloadError("last step both terminated and truncated")
+    reason = m.end_reason
+    if reason in _TERMINAL_REASONS:
+        ok = bool(terminated[-1])
+    elif reason in _TRUNCATING_REASONS:
+        ok = bool(truncated[-1]) and math.isfinite(m.bootstrap_value)
+    else:
+        ok = reason == END_NONE and not terminated[-1] and not truncated[-1]
+    if not ok:
+        raise PayloadError(f"end_reason {reason} disagrees with the last step's flags "
+                           f"(terminated {bool(terminated[-1])}, truncated {bool(truncated[-1])}, "
+                           f"bootstrap {m.bootstrap_value})")
+    return Chunk(producer_id=m.producer_id, run_id=m.run_id, episode_id=m.episode_id,
+                 sequence=m.sequence, first_step=m.first_step, memory_start=m.memory_start,
+                 policy_version=m.policy_version, obs=obs, u=u, log_prob=log_prob, value=value,
+                 reward=reward, reward_terms=terms, collided=np.asarray(m.collided, dtype=bool),
+                 terminated=terminated, truncated=truncated, end_reason=reason,
+                 lstm_h=lstm_h, lstm_c=lstm_c,
+                 bootstrap_value=0.0 if terminated[-1] else float(m.bootstrap_value))
+
+
+# ----- policy announce -----
+@dataclass
+class Announce:
+    version: int
+    sha256: bytes  # of the whole weight file
+    path: str
+    training_step: int = 0
+    default_quota: int = 0
+    quotas: Dict[int, int] = field(default_factory=dict)  # producer id -> steps for this version
+    blob_size: int = 0
+    blob_pieces: int = 0
+
+    def quota_for(self, producer_id: int) -> int:
+        return self.quotas.get(producer_id, self.default_quota)
+
+
+def encode_announce(a: Announce) -> bytes:
+    if len(a.sha256) != 32:
+        raise ValueError(f"sha256 must be 32 bytes, got {len(a.sha256)}")
+    m = policy_announce()
+    m.schema_version = SCHEMA_VERSION
+    m.version = a.version
+    m.sha256 = bytes(a.sha256)
+    m.path = a.path
+    m.training_step = a.training_step
+    m.default_quota = a.default_quota
+    ids = sorted(a.quotas)
+    m.n_quotas = len(ids)
+    m.producer_ids = ids
+    m.step_quotas = [int(a.quotas[i]) for i in ids]
+    m.blob_size = a.blob_size
+    m.blob_pieces = a.blob_pieces
+    return m.encode()
+
+
+def decode_announce(payload: bytes) -> Announce:
+    try:
+        m = policy_announce.decode(payload)
+    except Exception as e:
+        raise PayloadError(f"policy_announce does not decode: {e}") from e
+    if m.schema_version != SCHEMA_VERSION:
+        raise PayloadError(f"policy_announce schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    if m.n_quotas < 0 or len(m.producer_ids) != m.n_quotas or len(m.sha256) != 32:
+        raise PayloadError("policy_announce: inconsistent lengths")
+    return Announce(version=m.version, sha256=bytes(m.sha256), path=m.path,
+                    training_step=m.training_step, default_quota=m.default_quota,
+                    quotas=dict(zip(m.producer_ids, m.step_quotas)),
+                    blob_size=m.blob_size, blob_pieces=m.blob_pieces)

@@ -294,3 +294,15 @@ def test_config_rejects_fusion_for_single_branch(variant):
 def test_config_defaults_dual_to_gate():
     assert PolicyConfig().fusion == "gate"
     assert set(FUSIONS) == {"gate", "sum", "concat"}
+
+
+@pytest.mark.parametrize("variant", ["mlp", "lstm"])
+def test_context_is_none_and_ignored_without_transformer(variant):
+    model = make_model(PolicyConfig(variant=variant))
+    obs = observations(1, 12, seed=9)
+    starts = torch.zeros(1, 12, dtype=torch.bool)
+    steps = torch.arange(12)[None]
+    assert model.encode_context(obs, starts, steps) is None
+    with torch.no_grad():
+        a = model(obs, starts, steps, context=None)
+    assert a.mean.shape == (1, 12, 4) and a.value.shape == (1, 12)

@@ -348,11 +348,13 @@ class PolicyNet(nn.Module):
         return x
 
     @torch.no_grad()
-    def encode_context(self, obs: Tensor, starts: Tensor, steps: Tensor) -> TransformerContext:
+    def encode_context(self, obs: Tensor, starts: Tensor, steps: Tensor) -> Optional[TransformerContext]:
         """Context for a chunk from the n_layers*(W-1) observations before it (fewer if the
         episode began inside them: left-pad with zeros and flag the episode's first step as a
-        start). Returns each layer's inputs at the last W-1 of them."""
+        start). Returns each layer's inputs at the last W-1 of them; None without a Transformer."""
         c = self.config
+        if not c.has_transformer:
+            return None
         starts = starts.to(torch.bool)
         x = self.encoder(self.normalise(obs)) + self.pe[steps]
         mask = (~_band_allowed(starts, c.window, starts.shape[1])).repeat_interleave(c.n_heads, dim=0)

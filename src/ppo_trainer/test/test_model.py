@@ -212,9 +212,9 @@ def test_log_prob_and_entropy_equal_torch_normal():
     u = mean + torch.randn(5, 7, 4, generator=gen) * 1.5
     ref = torch.distributions.Normal(mean, log_std.exp())
     assert torch.allclose(log_prob(mean, log_std, u), ref.log_prob(u).sum(-1), atol=1e-5, rtol=1e-6)
-    assert torch.allclose(log_prob(mean.double(), log_std.double(), u.double()),
-                          torch.distributions.Normal(mean.double(), log_std.double().exp()).log_prob(u.double()).sum(-1),
-                          atol=1e-10, rtol=0)
+    m64, s64, u64 = mean.double(), log_std.double(), u.double()
+    ref64 = torch.distributions.Normal(m64, s64.exp()).log_prob(u64).sum(-1)
+    assert torch.allclose(log_prob(m64, s64, u64), ref64, atol=1e-10, rtol=0)
     assert torch.allclose(entropy(log_std, (5, 7)), ref.entropy().sum(-1), atol=1e-6, rtol=0)
 
 

@@ -269,7 +269,6 @@ class PolicyNet(nn.Module):
         (1, B, H), the state before the first step (zeros if None); context from
         `encode_context` for chunks that start mid-episode."""
         c = self.config
-        bsz, seq, _ = obs.shape
         starts = starts.to(torch.bool)
         e = self.encoder(self.normalise(obs))
         h_lstm = h_trans = None

@@ -42,6 +42,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_uav_sim_core
     test/test_main.cpp
     test/test_controller.cpp
+    test/test_lidar.cpp
+    test/test_contact.cpp
+    test/test_episode.cpp
+    test/test_layout.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)

@@ -33,8 +33,9 @@ Eigen::Matrix3d odeRotation(dGeomID g) {
   return m;
 }
 
+// Like ODE's ray colliders, a ray starting inside a solid reports where it leaves it.
 double rayBox(const LocalPrimitive& p, const Eigen::Vector3d& d, double t_max) {
-  double t0 = 0.0, t1 = t_max;
+  double lo = -kInf, hi = kInf;
   for (int k = 0; k < 3; ++k) {
     const double o = p.origin[k], h = p.half[k];
     if (std::abs(d[k]) < kParallelEps) {
@@ -44,11 +45,12 @@ double rayBox(const LocalPrimitive& p, const Eigen::Vector3d& d, double t_max) {
     const double inv = 1.0 / d[k];
     double a = (-h - o) * inv, b = (h - o) * inv;
     if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-    if (t0 > t1) return kInf;
+    lo = std::max(lo, a);
+    hi = std::min(hi, b);
+    if (lo > hi || hi < 0.0 || lo > t_max) return kInf;
   }
-  return t0;
+  const double t = lo >= 0.0 ? lo : hi;
+  return t <= t_max ? t : kInf;
 }
 
 double rayCylinder(const LocalPrimitive& p, const Eigen::Vector3d& d, double t_max) {
@@ -56,25 +58,26 @@ double rayCylinder(const LocalPrimitive& p, const Eigen::Vector3d& d, double t_m
   const Eigen::Vector3d& o = p.origin;
   double best = kInf;
   const double a = d.x() * d.x() + d.y() * d.y();
-  const double c = o.x() * o.x() + o.y() * o.y() - r * r;
-  if (c <= 0.0 && std::abs(o.z()) <= hl) return 0.0;  // origin inside
   if (a > kParallelEps) {
     const double b = o.x() * d.x() + o.y() * d.y();
+    const double c = o.x() * o.x() + o.y() * o.y() - r * r;
     const double disc = b * b - a * c;
     if (disc >= 0.0) {
-      const double t = (-b - std::sqrt(disc)) / a;  // entering the infinite side surface
-      if (t >= 0.0 && t <= t_max && std::abs(o.z() + t * d.z()) <= hl) best = t;
+      const double q = std::sqrt(disc);
+      for (const double t : {(-b - q) / a, (-b + q) / a}) {
+        if (t >= 0.0 && t < best && std::abs(o.z() + t * d.z()) <= hl) best = t;
+      }
     }
   }
   if (std::abs(d.z()) > kParallelEps) {
     for (const double zc : {-hl, hl}) {
       const double t = (zc - o.z()) / d.z();
-      if (t < 0.0 || t > t_max || t >= best) continue;
+      if (t < 0.0 || t >= best) continue;
       const double x = o.x() + t * d.x(), y = o.y() + t * d.y();
       if (x * x + y * y <= r * r) best = t;
     }
   }
-  return best;
+  return best <= t_max ? best : kInf;
 }
 
 }  // namespace
@@ -98,11 +101,34 @@ Lidar::~Lidar() { dSpaceDestroy(ray_space_); }
 void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, const Eigen::Matrix3d& rotation,
                          BeamRanges& out) const {
   const double range = params_.range_max_m;
-  const Eigen::Vector3d bx = rotation.col(0), by = rotation.col(1);
-  LocalPrimitive prims[64];
-  int n = 0;
+  const double step = 2.0 * M_PI / kNumBeams;
+  const Eigen::Vector3d bx = rotation.col(0), by = rotation.col(1), bz = rotation.col(2);
+  std::array<double, kNumBeams> best;
+  std::array<char, kNumBeams> hit;
+  best.fill(range);
+  hit.fill(0);
+
+  auto castBeams = [&](const LocalPrimitive& p, int first, int count) {
+    for (int j = 0; j < count; ++j) {
+      const int i = (first + j) % kNumBeams;
+      const double c = cos_[i], s = sin_[i];
+      double t;
+      if (p.cls == dPlaneClass) {
+        const double k = c * p.u.x() + s * p.u.y();
+        t = k == 0.0 ? kInf : -p.plane_offset / k;
+        if (t < 0.0) t = kInf;
+      } else {
+        const Eigen::Vector3d d = c * p.u + s * p.v;
+        t = p.cls == dBoxClass ? rayBox(p, d, best[i]) : rayCylinder(p, d, best[i]);
+      }
+      if (t <= best[i]) {
+        best[i] = t;
+        hit[i] = 1;
+      }
+    }
+  };
+
   const int count = dSpaceGetNumGeoms(world_space);
-  std::vector<LocalPrimitive> overflow;
   for (int gi = 0; gi < count; ++gi) {
     dGeomID g = dSpaceGetGeom(world_space, gi);
     LocalPrimitive p;
@@ -114,69 +140,51 @@ void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, 
       p.plane_offset = nrm.dot(origin_m) - pl[3];
       if (std::abs(p.plane_offset) > range) continue;
       p.u = Eigen::Vector3d(nrm.dot(bx), nrm.dot(by), 0.0);  // n . beam = cos*u.x + sin*u.y
-    } else if (p.cls == dBoxClass || p.cls == dCylinderClass) {
-      dReal aabb[6];
-      dGeomGetAABB(g, aabb);
-      double d2 = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        const double lo = aabb[2 * k] - origin_m[k], hi = origin_m[k] - aabb[2 * k + 1];
-        const double e = std::max({lo, hi, 0.0});
-        d2 += e * e;
+      castBeams(p, 0, kNumBeams);
+      continue;
+    }
+    if (p.cls != dBoxClass && p.cls != dCylinderClass) continue;  // the corridor has no other kinds
+
+    // Beam sector: the geom lies inside the vertical cylinder around its AABB footprint, whose
+    // cut with the beam plane lies inside a circle of radius r_xy / cos(tilt) around the point
+    // where the cylinder's axis meets the plane.
+    dReal aabb[6];
+    dGeomGetAABB(g, aabb);
+    const double cx = 0.5 * (aabb[0] + aabb[1]), cy = 0.5 * (aabb[2] + aabb[3]);
+    const double r_xy = 0.5 * std::hypot(aabb[1] - aabb[0], aabb[3] - aabb[2]);
+    int first = 0, n_beams = kNumBeams;
+    if (bz.z() > 0.2) {
+      const double z = origin_m.z() - (bz.x() * (cx - origin_m.x()) + bz.y() * (cy - origin_m.y())) / bz.z();
+      const Eigen::Vector3d q(cx - origin_m.x(), cy - origin_m.y(), z - origin_m.z());
+      const double px = q.dot(bx), py = q.dot(by);
+      const double rho = std::hypot(px, py), radius = r_xy / bz.z();
+      if (rho - radius > range) continue;
+      if (rho > radius) {
+        const double half = std::asin(radius / rho);
+        const double centre = std::atan2(py, px);
+        const int lo = static_cast<int>(std::floor((centre - half + M_PI) / step)) - 1;
+        const int hi = static_cast<int>(std::ceil((centre + half + M_PI) / step)) + 1;
+        first = ((lo % kNumBeams) + kNumBeams) % kNumBeams;
+        n_beams = std::min(kNumBeams, hi - lo + 1);
       }
-      if (d2 > range * range) continue;
-      const dReal* pos = dGeomGetPosition(g);
-      const Eigen::Matrix3d rt = odeRotation(g).transpose();
-      p.origin = rt * (origin_m - Eigen::Vector3d(pos[0], pos[1], pos[2]));
-      p.u = rt * bx;
-      p.v = rt * by;
-      if (p.cls == dBoxClass) {
-        dVector3 len;
-        dGeomBoxGetLengths(g, len);
-        p.half = Eigen::Vector3d(0.5 * len[0], 0.5 * len[1], 0.5 * len[2]);
-      } else {
-        dReal radius, length;
-        dGeomCylinderGetParams(g, &radius, &length);
-        p.half = Eigen::Vector3d(radius, radius, 0.5 * length);
-      }
+    }
+    const dReal* pos = dGeomGetPosition(g);
+    const Eigen::Matrix3d rt = odeRotation(g).transpose();
+    p.origin = rt * (origin_m - Eigen::Vector3d(pos[0], pos[1], pos[2]));
+    p.u = rt * bx;
+    p.v = rt * by;
+    if (p.cls == dBoxClass) {
+      dVector3 len;
+      dGeomBoxGetLengths(g, len);
+      p.half = Eigen::Vector3d(0.5 * len[0], 0.5 * len[1], 0.5 * len[2]);
     } else {
-      continue;  // the corridor holds only planes, boxes and cylinders
+      dReal radius, length;
+      dGeomCylinderGetParams(g, &radius, &length);
+      p.half = Eigen::Vector3d(radius, radius, 0.5 * length);
     }
-    if (n < 64) {
-      prims[n++] = p;
-    } else {
-      overflow.push_back(p);
-    }
+    castBeams(p, first, n_beams);
   }
-  auto castOne = [&](const LocalPrimitive& p, double c, double s, double best) {
-    if (p.cls == dPlaneClass) {
-      const double k = c * p.u.x() + s * p.u.y();
-      if (k == 0.0) return kInf;
-      const double t = -p.plane_offset / k;
-      return (t >= 0.0 && t <= best) ? t : kInf;
-    }
-    const Eigen::Vector3d d = c * p.u + s * p.v;
-    return p.cls == dBoxClass ? rayBox(p, d, best) : rayCylinder(p, d, best);
-  };
-  for (int i = 0; i < kNumBeams; ++i) {
-    const double c = cos_[i], s = sin_[i];
-    double best = range;
-    bool hit = false;
-    for (int k = 0; k < n; ++k) {
-      const double t = castOne(prims[k], c, s, best);
-      if (t <= best) {
-        best = t;
-        hit = true;
-      }
-    }
-    for (const LocalPrimitive& p : overflow) {
-      const double t = castOne(p, c, s, best);
-      if (t <= best) {
-        best = t;
-        hit = true;
-      }
-    }
-    out[i] = hit ? best : kInf;
-  }
+  for (int i = 0; i < kNumBeams; ++i) out[i] = hit[i] ? best[i] : kInf;
 }
 
 void Lidar::rayCallback(void* data, dGeomID o1, dGeomID o2) {

@@ -24,7 +24,7 @@ inline double uniform(std::mt19937_64& rng, double lo, double hi) {
   return lo + (hi - lo) * uniform01(rng);
 }
 
-// Box-Muller, both outputs used.
+// Marsaglia's polar method (no trigonometry), both outputs used.
 class GaussianSource {
  public:
   double next(std::mt19937_64& rng) {
@@ -32,15 +32,17 @@ class GaussianSource {
       have_spare_ = false;
       return spare_;
     }
-    double u1 = uniform01(rng);
-    while (u1 <= 0.0) u1 = uniform01(rng);
-    const double u2 = uniform01(rng);
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2.0 * M_PI * u2);
+    double u, v, s;
+    do {
+      u = 2.0 * uniform01(rng) - 1.0;
+      v = 2.0 * uniform01(rng) - 1.0;
+      s = u * u + v * v;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = v * f;
     have_spare_ = true;
-    return r * std::cos(2.0 * M_PI * u2);
+    return u * f;
   }
-  void reset() { have_spare_ = false; }
 
  private:
   double spare_ = 0.0;

@@ -71,7 +71,7 @@ struct Simulator::Impl {
     last_setpoint_time_s = time();
     holding = false;
     prev_step_contact = false;
-    contact_time_s = 0.0;
+    contact_steps_in_row = 0;
     prev_goal_distance_m = (goal - start).norm();
     prev_velocity_mps.setZero();
     last = StepInfo{};
@@ -86,7 +86,11 @@ struct Simulator::Impl {
   }
 
   void takeScan() {
-    lidar.castAnalytic(world->space(), quad->position_m(), quad->rotation(), true_ranges);
+    if (config.lidar.caster == LidarCaster::kOdeRays) {
+      lidar.castOdeRays(world->space(), quad->position_m(), quad->rotation(), true_ranges);
+    } else {
+      lidar.castAnalytic(world->space(), quad->position_m(), quad->rotation(), true_ranges);
+    }
     lidar.finishScan(true_ranges, noise_rng, time(), scan);
   }
 
@@ -132,12 +136,7 @@ struct Simulator::Impl {
       world->advanceMovers(dt_s);
       ++substep_count;
 
-      if (contact.any) {
-        any_contact = true;
-        contact_time_s += dt_s;
-      } else {
-        contact_time_s = 0.0;
-      }
+      any_contact = any_contact || contact.any;
       const VehicleState s = quad->state();
       if (!isFinite(s)) {
         crashed = true;  // never expected with soft contacts; ends the episode defined-ly
@@ -145,7 +144,7 @@ struct Simulator::Impl {
       }
       if (crashed || out || goal) continue;  // the first terminal cause wins
       const Eigen::Matrix3d rn = s.orientation.toRotationMatrix();
-      if (contact.floor || contact_time_s >= rp.crash_contact_s - 0.5 * dt_s || rn(2, 2) < cos_crash_tilt) {
+      if (contact.floor || rn(2, 2) < cos_crash_tilt) {
         crashed = true;
       } else if (s.position_m.x() < 0.0 || s.position_m.x() > wp.length_m || s.position_m.z() > wp.height_m ||
                  std::abs(s.position_m.y()) > 0.5 * wp.width_m) {
@@ -153,6 +152,13 @@ struct Simulator::Impl {
       } else if ((s.position_m - episode.goal_m).norm() <= rp.goal_radius_m) {
         goal = true;
       }
+    }
+    // A press is one collision event lasting crash_contact_s: counted in whole control steps, so
+    // the soft contact's substep jitter neither resets nor shortens it.
+    contact_steps_in_row = any_contact ? contact_steps_in_row + 1 : 0;
+    if (!(crashed || out || goal) &&
+        contact_steps_in_row * substeps * dt_s >= rp.crash_contact_s - 0.5 * dt_s) {
+      crashed = true;
     }
     if (isFinite(quad->state())) takeScan();
 
@@ -209,7 +215,7 @@ struct Simulator::Impl {
   Eigen::Vector3d hold_position_m = Eigen::Vector3d::Zero();
   uint64_t rejected = 0;
   bool prev_step_contact = false;
-  double contact_time_s = 0.0;
+  int contact_steps_in_row = 0;
   double prev_goal_distance_m = 0.0;
   Eigen::Vector3d prev_velocity_mps = Eigen::Vector3d::Zero();
 };

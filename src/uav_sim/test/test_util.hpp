@@ -43,3 +43,18 @@ inline Eigen::Quaterniond rpy(double roll, double pitch, double yaw) {
 }
 
 }  // namespace uav_sim
+
+namespace uav_sim {
+
+// Steps with a constant setpoint until n steps ran or the episode ended; returns steps run.
+inline int fly(Simulator& sim, const Setpoint& sp, int n) {
+  for (int k = 0; k < n; ++k) {
+    sim.setSetpoint(sp);
+    if (sim.step().done()) return k + 1;
+  }
+  return n;
+}
+
+inline Eigen::Vector3d worldVelocity(const VehicleState& s) { return s.orientation * s.linear_velocity_body_mps; }
+
+}  // namespace uav_sim

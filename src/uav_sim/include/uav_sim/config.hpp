@@ -68,10 +68,15 @@ struct ControllerParams {
   double setpoint_timeout_s = 0.5;     // no valid setpoint for this long -> hold position
 };
 
+// Both casters see the same ODE geoms and agree beam by beam (test_lidar); the analytic one is
+// faster (docs/simulator.md has the numbers).
+enum class LidarCaster { kAnalytic, kOdeRays };
+
 struct LidarParams {
   double range_min_m = 0.06;
   double range_max_m = 5.0;
   double noise_sd_m = 0.01;
+  LidarCaster caster = LidarCaster::kAnalytic;
 };
 
 // DESIGN 4.4 coefficients.

@@ -1,0 +1,117 @@
+// Contacts: detection against walls (none in free flight), collision events, crash by a 0.5 s
+// press, by the floor, and a head-on impact that leaves the state finite.
+#include "test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace uav_sim {
+namespace {
+
+TEST(Contact, FreeFlightHasNoContact) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(), 31);
+  for (int k = 0; k < 60; ++k) {
+    sim.setSetpoint(Setpoint{2.0, 0.3 * std::sin(0.2 * k), 0.0, 0.0});
+    const StepInfo& info = sim.step();
+    ASSERT_FALSE(info.in_contact) << "step " << k;
+    ASSERT_FALSE(info.collided);
+    ASSERT_EQ(info.reward.collision, 0.0);
+  }
+}
+
+TEST(Contact, DriftingIntoAWallIsDetectedAsOneCollisionEvent) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(Eigen::Vector3d(5.0, 1.5, 1.5)), 32);  // sphere surface 0.2 m from the wall
+  int first_contact = -1, events = 0;
+  for (int k = 0; k < 40 && first_contact < 0; ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.5, 0.0, 0.0});
+    const StepInfo& info = sim.step();
+    events += info.collided;
+    if (info.in_contact) {
+      first_contact = k;
+      EXPECT_TRUE(info.collided);
+      EXPECT_EQ(info.reward.collision, sim.config().reward.collision_penalty);
+    }
+  }
+  ASSERT_GE(first_contact, 0);
+  EXPECT_EQ(events, 1);
+  EXPECT_GT(sim.state().position_m.y(), 2.0 - 0.3 - 0.05);  // touching: centre ~ radius from the wall
+}
+
+TEST(Contact, GrazeCountsOneEventAndDoesNotEndTheEpisode) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(Eigen::Vector3d(5.0, 1.5, 1.5)), 33);
+  int events = 0, contact_steps = 0;
+  bool touched = false;
+  for (int k = 0; k < 80; ++k) {
+    // Towards the wall until touching, then away.
+    sim.setSetpoint(Setpoint{0.5, touched ? -0.8 : 0.4, 0.0, 0.0});
+    const StepInfo& info = sim.step();
+    ASSERT_FALSE(info.done()) << "step " << k;
+    events += info.collided;
+    contact_steps += info.in_contact;
+    touched = touched || info.in_contact;
+  }
+  EXPECT_TRUE(touched);
+  EXPECT_EQ(events, 1);
+  EXPECT_LT(contact_steps, 10);  // shorter than the 0.5 s crash rule
+  EXPECT_LT(sim.state().position_m.y(), 1.4);  // and it left the wall
+}
+
+TEST(Contact, PressingAgainstAWallForHalfASecondCrashes) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(Eigen::Vector3d(5.0, 1.5, 1.5)), 34);
+  int events = 0, contact_steps = 0, steps = 0;
+  StepInfo last;
+  for (; steps < 100; ++steps) {
+    sim.setSetpoint(Setpoint{0.0, 1.0, 0.0, 0.0});
+    last = sim.step();
+    events += last.collided;
+    contact_steps += last.in_contact;
+    if (last.done()) break;
+  }
+  ASSERT_TRUE(last.terminated);
+  EXPECT_TRUE(last.crashed);
+  EXPECT_FALSE(last.reached_goal);
+  EXPECT_EQ(events, 1);
+  EXPECT_EQ(contact_steps, 10);  // 0.5 s of contact = 10 control steps in a row
+  EXPECT_EQ(last.reward.goal, sim.config().reward.crash_penalty);
+  EXPECT_THROW(sim.step(), std::logic_error);
+}
+
+TEST(Contact, TouchingTheFloorIsACrash) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(), 35);
+  StepInfo last;
+  for (int k = 0; k < 100 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.0, -1.0, 0.0});
+    last = sim.step();
+  }
+  EXPECT_TRUE(last.crashed);
+  EXPECT_TRUE(last.collided);
+  EXPECT_LT(sim.state().position_m.z(), 0.35);
+}
+
+TEST(Contact, HeadOnImpactAtFullSpeedKeepsTheStateFiniteAndOutsideTheObstacle) {
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(1.5, 0.0, 1.5));
+  ep.layout.obstacles = {box(6.0, 0.0, 0.5, 1.0)};  // face at x = 5.5
+  Simulator sim(SimConfig{});
+  sim.reset(ep, 36);
+  StepInfo last;
+  double max_x = 0.0;
+  for (int k = 0; k < 200 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{3.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+    const VehicleState s = sim.state();
+    ASSERT_TRUE(s.position_m.allFinite() && s.orientation.coeffs().allFinite() &&
+                s.linear_velocity_body_mps.allFinite() && s.angular_velocity_body_radps.allFinite());
+    max_x = std::max(max_x, s.position_m.x());
+  }
+  EXPECT_TRUE(last.crashed);
+  EXPECT_LT(max_x, 5.5 - 0.3 + 0.05);  // penetration of the soft contact stays a few cm
+}
+
+}  // namespace
+}  // namespace uav_sim

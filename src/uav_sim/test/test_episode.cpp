@@ -1,0 +1,228 @@
+// Episode rules and rewards (termination, truncation, reward terms) and determinism, for the
+// Simulator and the BatchSimulator.
+#include "test_util.hpp"
+
+#include "uav_sim/batch_simulator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace uav_sim {
+namespace {
+
+bool sameBits(const VehicleState& a, const VehicleState& b) {
+  return std::memcmp(a.position_m.data(), b.position_m.data(), sizeof(double) * 3) == 0 &&
+         std::memcmp(a.orientation.coeffs().data(), b.orientation.coeffs().data(), sizeof(double) * 4) == 0 &&
+         std::memcmp(a.linear_velocity_body_mps.data(), b.linear_velocity_body_mps.data(), sizeof(double) * 3) == 0 &&
+         std::memcmp(a.angular_velocity_body_radps.data(), b.angular_velocity_body_radps.data(), sizeof(double) * 3) == 0;
+}
+
+bool sameScan(const LidarScan& a, const LidarScan& b) {
+  return std::memcmp(a.ranges_m.data(), b.ranges_m.data(), sizeof(float) * kNumBeams) == 0;
+}
+
+Setpoint wander(int k) {
+  return Setpoint{1.5 + std::sin(0.1 * k), 0.8 * std::sin(0.23 * k), 0.3 * std::cos(0.17 * k), 0.6 * std::sin(0.05 * k)};
+}
+
+TEST(Episode, LeavingThroughTheStartEndIsOutOfBounds) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(), 41);
+  StepInfo last;
+  for (int k = 0; k < 100 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{-1.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+  }
+  EXPECT_TRUE(last.out_of_bounds);
+  EXPECT_TRUE(last.terminated);
+  EXPECT_FALSE(last.crashed);
+  EXPECT_FALSE(last.truncated);
+  EXPECT_LT(sim.state().position_m.x(), 0.05);
+  EXPECT_EQ(last.reward.goal, sim.config().reward.crash_penalty);
+}
+
+TEST(Episode, ClimbingAboveTheRoofIsOutOfBounds) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(), 42);
+  StepInfo last;
+  for (int k = 0; k < 200 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.0, 1.0, 0.0});
+    last = sim.step();
+  }
+  EXPECT_TRUE(last.out_of_bounds);
+  EXPECT_GT(sim.state().position_m.z(), 5.0);
+  EXPECT_LT(sim.state().position_m.z(), 5.1);
+}
+
+TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
+  CustomEpisode ep = emptyCorridor();
+  ep.goal_m = Eigen::Vector3d(4.0, 0.0, 1.5);
+  Simulator sim(SimConfig{});
+  sim.reset(ep, 43);
+  StepInfo last;
+  for (int k = 0; k < 200 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+  }
+  ASSERT_TRUE(last.reached_goal);
+  EXPECT_TRUE(last.terminated);
+  EXPECT_FALSE(last.crashed || last.out_of_bounds || last.truncated);
+  EXPECT_EQ(last.reward.goal, sim.config().reward.goal_reward);
+  EXPECT_LE((sim.state().position_m - ep.goal_m).norm(), 0.3 + 0.06);  // checked every substep
+  // Potential 0 at the terminal state: progress = k * d_{t-1}, which is positive and < k * (0.3 + one step).
+  EXPECT_GT(last.reward.progress, 0.0);
+  EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.45);
+}
+
+TEST(Episode, TruncatesAtTmaxWithoutTerminating) {
+  SimConfig config;
+  config.reward.t_max_steps = 25;
+  Simulator sim(config);
+  sim.reset(emptyCorridor(), 44);
+  for (int k = 1; k < 25; ++k) {
+    sim.setSetpoint(Setpoint{});
+    const StepInfo& info = sim.step();
+    ASSERT_FALSE(info.done()) << "step " << k;
+    ASSERT_EQ(info.step, static_cast<uint32_t>(k));
+  }
+  sim.setSetpoint(Setpoint{});
+  const StepInfo& info = sim.step();
+  EXPECT_EQ(info.step, 25u);
+  EXPECT_TRUE(info.truncated);
+  EXPECT_FALSE(info.terminated);
+  EXPECT_THROW(sim.step(), std::logic_error);
+}
+
+TEST(Episode, RewardTermsFollowTheirDefinitions) {
+  SimConfig config;
+  Simulator sim(config);
+  const EpisodeStart start = sim.reset(1, 45);
+  Eigen::Vector3d prev_v = Eigen::Vector3d::Zero();
+  double prev_d = (start.goal_m - start.start_m).norm();
+  for (int k = 0; k < 30; ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.4 * std::sin(0.3 * k), 0.0, 0.0});
+    const StepInfo& info = sim.step();
+    ASSERT_FALSE(info.done());
+    const VehicleState s = sim.state();
+    const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
+    const double roll = std::atan2(r(2, 1), r(2, 2)), pitch = -std::asin(r(2, 0));
+    const Eigen::Vector3d v = worldVelocity(s);
+    const double d = (start.goal_m - s.position_m).norm();
+    const RewardParams& p = config.reward;
+    EXPECT_NEAR(info.reward.stability, -p.stability_coeff * (roll * roll + pitch * pitch), 1e-9);
+    EXPECT_NEAR(info.reward.smoothness, -p.smoothness_coeff * (v - prev_v).norm(), 1e-9);
+    EXPECT_NEAR(info.reward.progress, p.progress_coeff * (prev_d - p.gamma * d), 1e-9);
+    EXPECT_EQ(info.reward.goal, 0.0);
+    EXPECT_EQ(info.reward.collision, 0.0);
+    EXPECT_NEAR(info.reward.total(), info.reward.stability + info.reward.smoothness + info.reward.progress, 1e-12);
+    prev_v = v;
+    prev_d = d;
+  }
+}
+
+TEST(Episode, StartAndGoalAreJitteredPerSeedWithinTheClearZone) {
+  Simulator sim(SimConfig{});
+  const EpisodeStart a = sim.reset(2, 1), b = sim.reset(2, 2), a2 = sim.reset(2, 1);
+  EXPECT_NE(a.start_m.y(), b.start_m.y());
+  EXPECT_EQ(a.start_m, a2.start_m);
+  EXPECT_EQ(a.goal_m, a2.goal_m);
+  for (const EpisodeStart& e : {a, b}) {
+    EXPECT_EQ(e.start_m.x(), 1.5);
+    EXPECT_EQ(e.goal_m.x(), 28.5);
+    EXPECT_LE(std::abs(e.start_m.y()), kEndpointJitterY_m);
+    EXPECT_LE(std::abs(e.goal_m.y()), kEndpointJitterY_m);
+    EXPECT_EQ(e.start_yaw_rad, 0.0);
+  }
+  EXPECT_EQ(a2.episode_id, a.episode_id + 2);
+}
+
+TEST(Determinism, SameLayoutSeedAndActionsGiveBitIdenticalStatesAndScans) {
+  Simulator a(SimConfig{}), b(SimConfig{});
+  a.reset(9, 1234);  // dynamic layout: movers included
+  // b first runs an unrelated episode: a reset must leave nothing behind.
+  b.reset(4, 77);
+  fly(b, Setpoint{2.0, 0.5, 0.2, 0.3}, 50);
+  b.reset(9, 1234);
+  ASSERT_TRUE(sameScan(a.scan(), b.scan()));
+  for (int k = 0; k < 300; ++k) {
+    a.setSetpoint(wander(k));
+    b.setSetpoint(wander(k));
+    const StepInfo ia = a.step(), ib = b.step();
+    ASSERT_TRUE(sameBits(a.state(), b.state())) << "step " << k;
+    ASSERT_TRUE(sameScan(a.scan(), b.scan())) << "step " << k;
+    ASSERT_EQ(std::memcmp(&ia.reward, &ib.reward, sizeof(RewardTerms)), 0);
+    ASSERT_EQ(ia.done(), ib.done());
+    if (ia.done()) break;
+  }
+}
+
+TEST(Determinism, ADifferentSeedChangesTheNoise) {
+  Simulator a(SimConfig{}), b(SimConfig{});
+  a.reset(emptyCorridor(), 1);
+  b.reset(emptyCorridor(), 2);
+  EXPECT_TRUE(sameBits(a.state(), b.state()));
+  EXPECT_FALSE(sameScan(a.scan(), b.scan()));
+}
+
+TEST(Batch, AutoResetKeepsTheTerminalObservationThenStartsTheNextEpisode) {
+  SimConfig config;
+  config.reward.t_max_steps = 5;
+  const int n = 3;
+  BatchSimulator batch(config, n, {0, 7}, 100);
+  ASSERT_EQ(batch.size(), n);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_TRUE(batch.wasReset(i));
+    EXPECT_EQ(batch.env(i).episode().seed, 100u + i);
+    EXPECT_EQ(batch.env(i).episode().layout_id, i % 2 == 0 ? 0 : 7);
+  }
+  BatchSimulator::Actions actions = BatchSimulator::Actions::Zero(n, 4);
+  actions.col(0).setConstant(1.0);
+  for (int k = 0; k < 5; ++k) batch.step(actions);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_FALSE(batch.wasReset(i));
+    EXPECT_TRUE(batch.env(i).lastStep().truncated);  // terminal observation still in place
+    EXPECT_EQ(batch.env(i).lastStep().step, 5u);
+  }
+  const LidarScan terminal_scan = batch.env(0).scan();
+  batch.step(actions);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_TRUE(batch.wasReset(i));
+    EXPECT_EQ(batch.env(i).lastStep().step, 0u);
+    EXPECT_EQ(batch.env(i).episode().seed, 100u + i + n);
+    EXPECT_EQ(batch.env(i).episode().layout_id, i % 2 == 0 ? 7 : 0);
+  }
+  EXPECT_FALSE(sameScan(terminal_scan, batch.env(0).scan()));
+}
+
+TEST(Batch, EachEnvironmentMatchesAStandaloneSimulatorBitForBit) {
+  const int n = 4;
+  BatchSimulator batch(SimConfig{}, n, {1, 8, 103}, 555);
+  Simulator solo(SimConfig{});
+  solo.reset(8, 556);  // env 1: layouts[(1 + 0) % 3], seed base + 1
+  BatchSimulator::Actions actions(n, 4);
+  for (int k = 0; k < 120; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const Setpoint s = wander(k + 10 * i);
+      actions.row(i) << s.vx_mps, s.vy_mps, s.vz_mps, s.yaw_rate_radps;
+    }
+    batch.step(actions);
+    if (batch.wasReset(1)) break;
+    const Setpoint s = wander(k + 10);
+    solo.setSetpoint(s);
+    solo.step();
+    ASSERT_TRUE(sameBits(solo.state(), batch.env(1).state())) << "step " << k;
+    ASSERT_TRUE(sameScan(solo.scan(), batch.env(1).scan())) << "step " << k;
+  }
+}
+
+TEST(Batch, RejectsAWrongNumberOfActionRows) {
+  BatchSimulator batch(SimConfig{}, 2, {0}, 1);
+  EXPECT_THROW(batch.step(BatchSimulator::Actions::Zero(3, 4)), std::invalid_argument);
+  EXPECT_THROW(BatchSimulator(SimConfig{}, 2, {12}, 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace uav_sim

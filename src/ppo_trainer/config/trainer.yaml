@@ -1,0 +1,47 @@
+# ppo_trainer: the paper's recipe (Table 1) with the sequence layout of DESIGN 5.
+# Every key is a field of ppo_trainer.trainer.TrainerConfig (unknown keys are an error).
+variant: dual            # mlp | lstm | transformer | dual
+fusion: null             # dual only: gate (default) | sum | concat
+window: 64               # attention window W
+t_max: 600
+action_limits: [3.0, 1.0, 1.0, 1.0]
+
+steps_per_update: 2048   # rollout length
+total_steps: 3000000
+max_lag: 0               # chunks from older policy versions are stale (kept as context only)
+reward_scale: true       # running std of the discounted return, clipped to +-reward_clip
+reward_clip: 10.0
+obs_norm: false          # inputs are already O(1) (DESIGN 4.2)
+seed: 0
+
+ppo:
+  gamma: 0.99
+  gae_lambda: 0.95
+  epochs: 4
+  seq_len: 128             # truncated BPTT length, with the stored LSTM state carried over
+  seqs_per_minibatch: 4    # 4 x 128 = 512 steps per gradient step, 4 per epoch at 2048
+  clip_coef: 0.2
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  learning_rate: 0.0003
+  adam_eps: 1.0e-5
+  norm_adv: true
+  clip_vloss: false
+
+out_dir: runs/train
+checkpoint_every: 1
+keep_weight_files: 5
+resume: true
+
+lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
+channel_prefix: UAVNAV_
+key_file: config/lcm_hmac.key
+expected_producers: 1    # quota of the first version: steps_per_update / this (+ margin)
+quota_margin: 32
+announce_period_s: 1.0
+stall_timeout_s: 5.0
+quota_grace_s: 0.5
+episode_timeout_s: 120.0
+max_queue: 8192
+progress_bar: true

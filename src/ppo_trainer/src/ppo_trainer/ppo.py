@@ -1,0 +1,332 @@
+"""The PPO update (paper 3.6-3.7, Table 1) on sequences cut from segments.
+
+Read top to bottom: `build_batch` turns segments into padded sequences of up to 128 steps,
+each starting at a chunk boundary with the producer's stored LSTM state and, for Transformer
+variants, the n_layers*(W-1) observations before it as context; GAE runs per segment on
+scaled rewards. `PPOUpdater.update` first checks that the trainer's log-probabilities of the
+stored actions equal the producers' (reported, never silently ignored), then runs 4 epochs of
+minibatches of 4 sequences x 128 steps with the clipped objective. The context's keys/values
+are recomputed for every minibatch with the current weights, without gradient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from ppo_trainer.gae import gae
+from ppo_trainer.model import PolicyNet, TransformerContext, entropy, log_prob
+from ppo_trainer.reward_scale import RewardScaler
+from ppo_trainer.segments import Segment
+
+
+@dataclass
+class PPOConfig:
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    epochs: int = 4
+    seq_len: int = 128
+    seqs_per_minibatch: int = 4
+    clip_coef: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    learning_rate: float = 3e-4
+    adam_eps: float = 1e-5
+    norm_adv: bool = True
+    clip_vloss: bool = False
+    # Sequences per no-grad forward in the log-prob check.
+    check_batch: int = 16
+
+
+@dataclass
+class SequenceBatch:
+    """S padded sequences of L steps. `valid` marks real steps, `train` those with an
+    advantage (a last step without a known bootstrap is valid but not trained on)."""
+    obs: Tensor  # (S, L, obs_dim)
+    u: Tensor  # (S, L, act_dim)
+    old_log_prob: Tensor  # (S, L)
+    old_value: Tensor  # (S, L)
+    advantages: Tensor  # (S, L)
+    returns: Tensor  # (S, L)
+    valid: Tensor  # (S, L) bool
+    train: Tensor  # (S, L) bool
+    starts: Tensor  # (S, L) bool: the producer's memory starts at this step
+    steps: Tensor  # (S, L) long: step index since the memory start (pe row)
+    h0: Optional[Tensor]  # (1, S, H)
+    c0: Optional[Tensor]
+    ctx_obs: Optional[Tensor]  # (S, C, obs_dim), C = n_layers * (W - 1)
+    ctx_starts: Optional[Tensor]  # (S, C) bool
+    ctx_steps: Optional[Tensor]  # (S, C) long
+    version: Tensor  # (S,) long: policy version that produced the row
+
+    @property
+    def n_sequences(self) -> int:
+        return int(self.obs.shape[0])
+
+    def rows(self, idx: Tensor) -> "SequenceBatch":
+        def pick(name: str, t: Optional[Tensor]) -> Optional[Tensor]:
+            if t is None:
+                return None
+            return t[:, idx] if name in ("h0", "c0") else t[idx]
+        return SequenceBatch(**{f.name: pick(f.name, getattr(self, f.name)) for f in fields(self)})
+
+
+@dataclass
+class UpdateStats:
+    max_log_prob_diff: float = 0.0
+    max_value_diff: float = 0.0
+    policy_loss: float = 0.0
+    value_loss: float = 0.0
+    entropy: float = 0.0
+    approx_kl: float = 0.0
+    clipfrac: float = 0.0
+    explained_variance: float = 0.0
+    gate_mean: float = float("nan")
+    grad_norm: float = 0.0
+    sequences: int = 0
+    steps: int = 0
+    train_steps: int = 0
+    minibatches: int = 0
+
+    def to_dict(self) -> Dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def context_length(model: PolicyNet) -> int:
+    c = model.config
+    return c.n_layers * (c.window - 1) if c.has_transformer else 0
+
+
+def _split_chunks(seg: Segment, seq_len: int) -> List[Tuple[int, int]]:
+    """Chunk index ranges [a, b) of at most seq_len steps each, in order."""
+    groups, start, total = [], 0, 0
+    for i, c in enumerate(seg.chunks):
+        if total + c.n > seq_len and i > start:
+            groups.append((start, i))
+            start, total = i, 0
+        total += c.n
+    groups.append((start, len(seg.chunks)))
+    return groups
+
+
+def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[RewardScaler],
+                cfg: PPOConfig) -> SequenceBatch:
+    mc = model.config
+    L = cfg.seq_len
+    C = context_length(model)
+    rows = []
+    for seg in segments:
+        if seg.trainable_steps <= 0:
+            continue
+        rewards = seg.concat("reward")
+        if scaler is not None:
+            rewards = scaler.scale(rewards)
+        values = seg.concat("value")
+        n_train = seg.trainable_steps
+        bootstrap = seg.bootstrap_value if n_train == seg.length else float(values[-1])
+        adv = np.zeros(seg.length, np.float32)
+        ret = np.zeros(seg.length, np.float32)
+        adv[:n_train], ret[:n_train] = gae(rewards[:n_train], values[:n_train], bootstrap,
+                                           seg.terminated, cfg.gamma, cfg.gae_lambda)
+        all_obs = np.concatenate([seg.context_obs, seg.concat("obs")], axis=0)
+        offset = 0  # steps of the segment before the current group
+        for a, b in _split_chunks(seg, L):
+            chunks = seg.chunks[a:b]
+            n = sum(c.n for c in chunks)
+            rows.append((seg, chunks, offset, n, n_train, adv, ret, all_obs))
+            offset += n
+    S = len(rows)
+    D = mc.obs_dim
+    obs = np.zeros((S, L, D), np.float32)
+    u = np.zeros((S, L, mc.act_dim), np.float32)
+    old_lp = np.zeros((S, L), np.float32)
+    old_v = np.zeros((S, L), np.float32)
+    advs = np.zeros((S, L), np.float32)
+    rets = np.zeros((S, L), np.float32)
+    valid = np.zeros((S, L), bool)
+    train = np.zeros((S, L), bool)
+    starts = np.zeros((S, L), bool)
+    steps = np.zeros((S, L), np.int64)
+    version = np.zeros(S, np.int64)
+    h0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
+    c0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
+    ctx_obs = np.zeros((S, C, D), np.float32) if C else None
+    ctx_starts = np.zeros((S, C), bool) if C else None
+    ctx_steps = np.zeros((S, C), np.int64) if C else None
+    for i, (seg, chunks, offset, n, n_train, adv, ret, all_obs) in enumerate(rows):
+        t = 0
+        for c in chunks:
+            sl = slice(t, t + c.n)
+            obs[i, sl] = c.obs
+            u[i, sl] = c.u
+            old_lp[i, sl] = c.log_prob
+            old_v[i, sl] = c.value
+            idx = np.arange(c.first_step, c.end_step)
+            starts[i, sl] = idx == c.memory_start
+            steps[i, sl] = idx - c.memory_start
+            t += c.n
+        valid[i, :n] = True
+        train[i, :n] = np.arange(offset, offset + n) < n_train
+        advs[i, :n] = adv[offset:offset + n]
+        rets[i, :n] = ret[offset:offset + n]
+        first = chunks[0]
+        version[i] = first.policy_version
+        if h0 is not None and first.lstm_h is not None:
+            h0[i], c0[i] = first.lstm_h, first.lstm_c
+        if C and first.first_step > first.memory_start:
+            need_from = max(first.memory_start, first.first_step - C)
+            k = first.first_step - need_from
+            lo = need_from - seg.context_start
+            ctx_obs[i, C - k:] = all_obs[lo:lo + k]
+            ctx_idx = np.arange(need_from, first.first_step)
+            ctx_steps[i, C - k:] = ctx_idx - first.memory_start
+            ctx_starts[i, C - k:] = ctx_idx == first.memory_start
+    as_t = torch.from_numpy
+    return SequenceBatch(
+        obs=as_t(obs), u=as_t(u), old_log_prob=as_t(old_lp), old_value=as_t(old_v),
+        advantages=as_t(advs), returns=as_t(rets), valid=as_t(valid), train=as_t(train),
+        starts=as_t(starts), steps=as_t(steps),
+        h0=None if h0 is None else as_t(h0)[None], c0=None if c0 is None else as_t(c0)[None],
+        ctx_obs=None if ctx_obs is None else as_t(ctx_obs),
+        ctx_starts=None if ctx_starts is None else as_t(ctx_starts),
+        ctx_steps=None if ctx_steps is None else as_t(ctx_steps), version=as_t(version))
+
+
+def forward(model: PolicyNet, b: SequenceBatch):
+    """The model on a (sub)batch with its stored LSTM state and recomputed context."""
+    context: Optional[TransformerContext] = None
+    if b.ctx_obs is not None:
+        context = model.encode_context(b.ctx_obs, b.ctx_starts, b.ctx_steps)
+    state = (b.h0, b.c0) if b.h0 is not None else None
+    return model(b.obs, b.starts, b.steps, state, context)
+
+
+def _masked_mean(x: Tensor, mask: Tensor) -> Tensor:
+    return (x * mask).sum() / mask.sum().clamp(min=1)
+
+
+@dataclass
+class LossTerms:
+    loss: Tensor  # what is minimised: policy_loss + vf_coef * value_loss - ent_coef * entropy
+    policy_loss: Tensor
+    value_loss: Tensor
+    entropy: Tensor
+    approx_kl: Tensor  # mean((ratio - 1) - log ratio), no gradient
+    clipfrac: Tensor  # fraction of steps with |ratio - 1| > clip_coef, no gradient
+
+
+def ppo_loss(new_log_prob: Tensor, old_log_prob: Tensor, advantages: Tensor, value: Tensor,
+             old_value: Tensor, returns: Tensor, log_std: Tensor, mask: Tensor, cfg: PPOConfig) -> LossTerms:
+    """The clipped surrogate (eq. 16), value and entropy terms (eq. 18) over the steps in mask;
+    advantages are normalised over those steps when cfg.norm_adv."""
+    m = mask.to(torch.float32)
+    adv = advantages
+    if cfg.norm_adv:
+        sel = advantages[mask]
+        adv = (advantages - sel.mean()) / (sel.std(unbiased=False) + 1e-8)
+    # Padding carries no stored log-prob: hold its ratio at 1 so that it cannot overflow.
+    logratio = torch.where(mask, new_log_prob - old_log_prob, torch.zeros_like(new_log_prob))
+    ratio = logratio.exp()
+    pg = torch.max(-adv * ratio, -adv * torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef))
+    if cfg.clip_vloss:
+        v_clip = old_value + torch.clamp(value - old_value, -cfg.clip_coef, cfg.clip_coef)
+        v_err = torch.max((value - returns) ** 2, (v_clip - returns) ** 2)
+    else:
+        v_err = (value - returns) ** 2
+    policy_loss = _masked_mean(pg, m)
+    value_loss = 0.5 * _masked_mean(v_err, m)
+    ent = _masked_mean(entropy(log_std, tuple(new_log_prob.shape)), m)
+    with torch.no_grad():
+        approx_kl = _masked_mean((ratio - 1) - logratio, m)
+        clipfrac = _masked_mean(((ratio - 1).abs() > cfg.clip_coef).to(torch.float32), m)
+    return LossTerms(loss=policy_loss + cfg.vf_coef * value_loss - cfg.ent_coef * ent,
+                     policy_loss=policy_loss, value_loss=value_loss, entropy=ent,
+                     approx_kl=approx_kl, clipfrac=clipfrac)
+
+
+def explained_variance(values: np.ndarray, returns: np.ndarray) -> float:
+    var = float(np.var(returns))
+    return float("nan") if var == 0 else 1.0 - float(np.var(returns - values)) / var
+
+
+class PPOUpdater:
+    def __init__(self, model: PolicyNet, cfg: PPOConfig, seed: int = 0) -> None:
+        self.model = model
+        self.cfg = cfg
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, eps=cfg.adam_eps)
+        self.generator = torch.Generator().manual_seed(seed)
+
+    @torch.no_grad()
+    def check(self, batch: SequenceBatch, version: Optional[int] = None) -> Tuple[float, float, float]:
+        """(max |log_prob_trainer - log_prob_producer|, max |value diff|, gate mean) over every
+        valid step of the rows produced by `version` (all rows if None), with the weights as
+        they are: call before any gradient step. The gate mean covers all rows."""
+        max_lp = max_v = 0.0
+        gate_sum, gate_n = 0.0, 0
+        for lo in range(0, batch.n_sequences, self.cfg.check_batch):
+            b = batch.rows(torch.arange(lo, min(lo + self.cfg.check_batch, batch.n_sequences)))
+            out = forward(self.model, b)
+            lp = log_prob(out.mean, out.log_std, b.u)
+            mine = b.valid if version is None else b.valid & (b.version == version)[:, None]
+            if bool(mine.any()):
+                max_lp = max(max_lp, float((lp - b.old_log_prob).abs()[mine].max()))
+                max_v = max(max_v, float((out.value - b.old_value).abs()[mine].max()))
+            if out.gate_mean is not None:
+                gate_sum += float(out.gate_mean[b.valid].sum())
+                gate_n += int(b.valid.sum())
+        return max_lp, max_v, gate_sum / gate_n if gate_n else float("nan")
+
+    def update(self, batch: SequenceBatch, version: Optional[int] = None) -> UpdateStats:
+        """One PPO update; `version` is the weights' policy version for the log-prob check."""
+        cfg = self.cfg
+        st = UpdateStats(sequences=batch.n_sequences, steps=int(batch.valid.sum()),
+                         train_steps=int(batch.train.sum()))
+        self.model.train()
+        st.max_log_prob_diff, st.max_value_diff, st.gate_mean = self.check(batch, version)
+        tr = batch.train
+        st.explained_variance = explained_variance(batch.old_value[tr].numpy(), batch.returns[tr].numpy())
+        sums: Dict[str, float] = {"pg": 0.0, "v": 0.0, "ent": 0.0, "kl": 0.0, "clip": 0.0, "gn": 0.0}
+        n_mb = 0
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(batch.n_sequences, generator=self.generator)
+            for lo in range(0, batch.n_sequences, cfg.seqs_per_minibatch):
+                b = batch.rows(perm[lo:lo + cfg.seqs_per_minibatch])
+                if not bool(b.train.any()):
+                    continue
+                out = forward(self.model, b)
+                new_lp = log_prob(out.mean, out.log_std, b.u)
+                terms = ppo_loss(new_lp, b.old_log_prob, b.advantages, out.value, b.old_value,
+                                 b.returns, out.log_std, b.train, cfg)
+                loss = terms.loss
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                gn = torch.nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
+                self.optimizer.step()
+                sums["pg"] += float(terms.policy_loss)
+                sums["v"] += float(terms.value_loss)
+                sums["ent"] += float(terms.entropy)
+                sums["kl"] += float(terms.approx_kl)
+                sums["clip"] += float(terms.clipfrac)
+                sums["gn"] += float(gn)
+                n_mb += 1
+        if n_mb:
+            st.policy_loss = sums["pg"] / n_mb
+            st.value_loss = sums["v"] / n_mb
+            st.entropy = sums["ent"] / n_mb
+            st.approx_kl = sums["kl"] / n_mb
+            st.clipfrac = sums["clip"] / n_mb
+            st.grad_norm = sums["gn"] / n_mb
+        st.minibatches = n_mb
+        return st
+
+    def state_dict(self) -> Dict[str, object]:
+        return {"optimizer": self.optimizer.state_dict(), "generator": self.generator.get_state()}
+
+    def load_state_dict(self, d: Dict[str, object]) -> None:
+        self.optimizer.load_state_dict(d["optimizer"])
+        self.generator.set_state(d["generator"])

@@ -1,0 +1,117 @@
+"""CSV logs of training: one row per update (updates.csv) and one per finished episode
+(episodes.csv), raw rewards only. Rows are flushed as written; on resume the update rows after
+the checkpoint's update are dropped (they are redone), episode rows are kept (they happened).
+`scripts/plot_training.py` turns them into curves.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from typing import Any, Dict, List, Optional
+
+from ppo_trainer.segments import EpisodeRecord
+
+UPDATE_COLUMNS: List[str] = [
+    "update", "policy_version", "training_step", "wall_s", "batch_steps", "train_steps", "sequences",
+    "minibatches", "update_s", "steps_per_s", "episodes", "success_rate", "mean_return", "mean_length",
+    "collisions_per_episode", "mean_goal", "mean_collision", "mean_stability", "mean_smoothness",
+    "mean_progress", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
+    "explained_variance", "gate_mean", "grad_norm", "max_log_prob_diff", "max_value_diff",
+    "reward_std", "max_lag", "producers", "received", "lost", "duplicates", "stale", "bad_tag",
+    "decode_failures", "wrong_session", "overflow", "context_gaps", "episode_gaps", "restarts",
+    "timeouts",
+]
+EPISODE_COLUMNS: List[str] = [
+    "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",
+    "raw_return", "goal", "collision", "stability", "smoothness", "progress", "collisions",
+    "success", "end_reason", "complete",
+]
+TERM_NAMES = ("goal", "collision", "stability", "smoothness", "progress")
+
+
+def _fmt(v: Any) -> Any:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.7g}"
+    if isinstance(v, bool):
+        return int(v)
+    return v
+
+
+class _CsvFile:
+    def __init__(self, path: str, columns: List[str]) -> None:
+        self.columns = columns
+        new = not os.path.exists(path) or os.path.getsize(path) == 0
+        self._f = open(path, "a", newline="")
+        self._w = csv.DictWriter(self._f, fieldnames=columns, extrasaction="raise")
+        if new:
+            self._w.writeheader()
+            self._f.flush()
+
+    def write(self, row: Dict[str, Any]) -> None:
+        self._w.writerow({k: _fmt(row.get(k, "")) for k in self.columns})
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def _drop_updates_after(path: str, last_update: int) -> None:
+    if not os.path.exists(path):
+        return
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    keep = [r for r in rows if r.get("update", "").isdigit() and int(r["update"]) <= last_update]
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=UPDATE_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(keep)
+    os.replace(tmp, path)
+
+
+class TrainLog:
+    def __init__(self, directory: str, resume_after_update: Optional[int] = None) -> None:
+        os.makedirs(directory, exist_ok=True)
+        self.updates_path = os.path.join(directory, "updates.csv")
+        self.episodes_path = os.path.join(directory, "episodes.csv")
+        if resume_after_update is not None:
+            _drop_updates_after(self.updates_path, resume_after_update)
+        self._updates = _CsvFile(self.updates_path, UPDATE_COLUMNS)
+        self._episodes = _CsvFile(self.episodes_path, EPISODE_COLUMNS)
+
+    def log_update(self, row: Dict[str, Any]) -> None:
+        self._updates.write(row)
+
+    def log_episode(self, ep: EpisodeRecord, update: int, wall_s: float) -> None:
+        row: Dict[str, Any] = {
+            "wall_s": wall_s, "update": update, "producer_id": ep.producer_id, "run_id": ep.run_id,
+            "episode_id": ep.episode_id, "policy_version": ep.policy_version, "length": ep.length,
+            "raw_return": ep.raw_return, "collisions": ep.collisions, "success": ep.success,
+            "end_reason": ep.end_reason, "complete": ep.complete}
+        row.update({name: float(ep.terms[i]) for i, name in enumerate(TERM_NAMES)})
+        self._episodes.write(row)
+
+    def close(self) -> None:
+        self._updates.close()
+        self._episodes.close()
+
+
+def episode_summary(episodes: List[EpisodeRecord]) -> Dict[str, float]:
+    """Per-update means over the episodes that finished since the last update."""
+    n = len(episodes)
+    if n == 0:
+        out = {k: float("nan") for k in ("success_rate", "mean_return", "mean_length", "collisions_per_episode")}
+        out.update({f"mean_{t}": float("nan") for t in TERM_NAMES})
+        out["episodes"] = 0
+        return out
+    out = {
+        "episodes": n,
+        "success_rate": sum(e.success for e in episodes) / n,
+        "mean_return": sum(e.raw_return for e in episodes) / n,
+        "mean_length": sum(e.length for e in episodes) / n,
+        "collisions_per_episode": sum(e.collisions for e in episodes) / n,
+    }
+    out.update({f"mean_{t}": sum(float(e.terms[i]) for e in episodes) / n for i, t in enumerate(TERM_NAMES)})
+    return out

@@ -1,0 +1,415 @@
+"""The trainer: LCM intake -> segments -> PPO update -> weight file -> announce -> checkpoint.
+
+`Trainer.poll()` is one turn of the loop (the rospy node calls it, or `run()` loops over it
+with a tqdm bar): drain the intake, assemble segments, and once `steps_per_update` fresh steps
+of the current policy version are in (and every producer has delivered its quota, or a short
+grace has passed), update, export the next version atomically, announce it with each
+producer's step quota, and checkpoint every `checkpoint_every` updates. Chunks may also be fed
+directly with `feed()` (no LCM), which is how the offline tests drive it.
+
+    python -m ppo_trainer.trainer --config src/ppo_trainer/config/trainer.yaml [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import math
+import os
+import re
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+import torch
+import yaml
+
+from ppo_trainer import checkpoint as ckpt
+from ppo_trainer import lcm_codec as codec
+from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
+from ppo_trainer.lcm_codec import Announce, Chunk
+from ppo_trainer.model import PolicyConfig, PolicyNet
+from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
+from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
+from ppo_trainer.segments import SegmentBuilder
+from ppo_trainer.train_log import TrainLog, episode_summary
+from ppo_trainer.weights import encode_weight_file, write_bytes_atomic
+
+
+@dataclass
+class TrainerConfig:
+    # model (docs/model.md)
+    variant: str = "dual"
+    fusion: Optional[str] = None
+    window: int = 64
+    t_max: int = 600
+    action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
+    # PPO (paper Table 1; DESIGN 5)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    steps_per_update: int = 2048
+    total_steps: int = 3_000_000
+    max_lag: int = 0
+    reward_scale: bool = True
+    reward_clip: float = 10.0
+    # Observation normalisation (running mean/std written into the weight file after each
+    # update). Off by default: DESIGN 4.2 already scales every input to O(1).
+    obs_norm: bool = False
+    obs_norm_min_std: float = 1e-2
+    seed: int = 0
+    # files
+    out_dir: str = "runs/train"
+    checkpoint_every: int = 1
+    keep_weight_files: int = 5
+    resume: bool = True
+    # LCM (docs/lcm_protocol.md)
+    lcm_url: str = codec.DEFAULT_URL
+    channel_prefix: str = codec.DEFAULT_PREFIX
+    key_file: str = "config/lcm_hmac.key"
+    expected_producers: int = 1
+    quota_margin: int = 32
+    announce_period_s: float = 1.0
+    stall_timeout_s: float = 5.0
+    quota_grace_s: float = 0.5
+    episode_timeout_s: float = 120.0
+    max_queue: int = 8192
+    progress_bar: bool = True
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any]) -> "TrainerConfig":
+        d = dict(d)
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"unknown trainer config keys: {sorted(unknown)}")
+        ppo = d.pop("ppo", {}) or {}
+        ppo_names = {f.name for f in dataclasses.fields(PPOConfig)}
+        if set(ppo) - ppo_names:
+            raise ValueError(f"unknown ppo config keys: {sorted(set(ppo) - ppo_names)}")
+        if "action_limits" in d:
+            d["action_limits"] = tuple(float(a) for a in d["action_limits"])
+        return cls(ppo=PPOConfig(**ppo), **d)
+
+    @classmethod
+    def from_yaml(cls, path: str) -> "TrainerConfig":
+        with open(path) as f:
+            return cls.from_dict(yaml.safe_load(f) or {})
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = asdict(self)
+        d["action_limits"] = list(self.action_limits)
+        return d
+
+    def policy_config(self) -> PolicyConfig:
+        return PolicyConfig(variant=self.variant, fusion=self.fusion, window=self.window,
+                            t_max=self.t_max, action_limits=tuple(self.action_limits))
+
+
+@dataclass
+class UpdateResult:
+    update: int
+    policy_version: int  # the version just exported
+    training_step: int
+    stats: UpdateStats
+    row: Dict[str, Any]  # what went into updates.csv
+
+
+class Trainer:
+    def __init__(self, cfg: TrainerConfig, use_lcm: bool = True,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        torch.set_num_threads(1)
+        self.cfg = cfg
+        self.clock = clock
+        self.t0 = clock()
+        torch.manual_seed(cfg.seed)
+        np.random.seed(cfg.seed)
+        self.model = PolicyNet(cfg.policy_config())
+        self.updater = PPOUpdater(self.model, cfg.ppo, seed=cfg.seed)
+        self.scaler = RewardScaler(cfg.ppo.gamma, cfg.reward_clip)
+        self.obs_rms = RunningMeanStd.of_shape((self.model.config.obs_dim,))
+        self.segments = SegmentBuilder(self.model.config.obs_dim, context_length(self.model),
+                                       cfg.episode_timeout_s, clock)
+        self.version = 0
+        self.training_step = 0
+        self.update_index = 0
+        self.episodes_total = 0
+        self.weights_dir = os.path.join(cfg.out_dir, "weights")
+        self.checkpoint_path = os.path.join(cfg.out_dir, "checkpoint.pt")
+        self.log_dir = os.path.join(cfg.out_dir, "logs")
+        os.makedirs(self.weights_dir, exist_ok=True)
+        self.resumed = cfg.resume and self._resume()
+        self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None)
+        # A new session on every start: chunks signed for an earlier session are refused.
+        self.session_id = int.from_bytes(os.urandom(8), "big") >> 1
+        self.intake: Optional[ChunkIntake] = None
+        self._lc_pub = None
+        if use_lcm:
+            import lcm
+            key = codec.read_key_file(cfg.key_file)
+            self._key = key
+            self.intake = LcmIntake(cfg.lcm_url, key, codec.rollout_channel(cfg.channel_prefix),
+                                    self.session_id, self.model.config.obs_dim, cfg.max_queue)
+            self._lc_pub = lcm.LCM(cfg.lcm_url)
+        self.policy_channel = codec.policy_channel(cfg.channel_prefix)
+        self.quotas: Dict[int, int] = {}
+        self.default_quota = math.ceil(cfg.steps_per_update / max(1, cfg.expected_producers)) + cfg.quota_margin
+        self.delivered: Dict[int, int] = {}
+        self.announce: Optional[Announce] = None
+        self._last_announce = -math.inf
+        self._last_progress = clock()
+        self._reached_at: Optional[float] = None
+        self._episodes_since: List = []
+        self._export()
+
+    # ----- checkpoint -----
+    def _resume(self) -> bool:
+        state = ckpt.load(self.checkpoint_path)
+        if state is None:
+            return False
+        if PolicyConfig.from_dict(state["config"]) != self.model.config:
+            raise ValueError(f"{self.checkpoint_path}: model config {state['config']} differs from "
+                             f"the configured {self.model.config.to_dict()}")
+        self.model.load_state_dict(state["model"])
+        self.updater.load_state_dict(state["updater"])
+        self.scaler.load_state_dict(state["reward_scaler"])
+        self.obs_rms.load_state_dict(state["obs_rms"])
+        self.version = int(state["policy_version"])
+        self.training_step = int(state["training_step"])
+        self.update_index = int(state["update"])
+        self.episodes_total = int(state["episodes_total"])
+        return True
+
+    def save_checkpoint(self) -> None:
+        ckpt.save(self.checkpoint_path, {
+            "config": self.model.config.to_dict(), "model": self.model.state_dict(),
+            "policy_version": self.version, "training_step": self.training_step,
+            "update": self.update_index, "episodes_total": self.episodes_total,
+            "updater": self.updater.state_dict(), "reward_scaler": self.scaler.state_dict(),
+            "obs_rms": self.obs_rms.state_dict(), "trainer_config": self.cfg.to_dict()})
+
+    # ----- weights and announces -----
+    def weight_path(self, version: int) -> str:
+        return os.path.abspath(os.path.join(self.weights_dir, f"policy_{version:06d}.uavw"))
+
+    def _export(self) -> None:
+        data = encode_weight_file(self.model, self.version, self.training_step)
+        path = self.weight_path(self.version)
+        write_bytes_atomic(path, data)
+        write_bytes_atomic(os.path.join(self.weights_dir, "policy_latest.uavw"), data)
+        for old in sorted(f for f in os.listdir(self.weights_dir) if re.fullmatch(r"policy_\d{6}\.uavw", f)):
+            if int(old[7:13]) <= self.version - self.cfg.keep_weight_files:
+                os.unlink(os.path.join(self.weights_dir, old))
+        self.announce = Announce(version=self.version, sha256=hashlib.sha256(data).digest(), path=path,
+                                 training_step=self.training_step, default_quota=self.default_quota,
+                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0)
+        self._publish_announce()
+
+    def _publish_announce(self) -> None:
+        self._last_announce = self.clock()
+        if self._lc_pub is None or self.announce is None:
+            return
+        self.announce.quotas = dict(self.quotas)
+        self.announce.default_quota = self.default_quota
+        payload = codec.encode_announce(self.announce)
+        self._lc_pub.publish(self.policy_channel, codec.seal(self._key, self.policy_channel,
+                                                             self.session_id, payload))
+
+    def _grant_quotas(self) -> None:
+        """Quotas for the next version: split steps_per_update over the producers that
+        delivered this version (newcomers get the same as default)."""
+        active = sorted(p for p, n in self.delivered.items() if n > 0)
+        n = len(active) if active else max(1, self.cfg.expected_producers)
+        per = math.ceil(self.cfg.steps_per_update / n) + self.cfg.quota_margin
+        self.quotas = {p: per for p in active}
+        self.default_quota = per
+        self.delivered = {}
+
+    def _top_up(self, deficit: int) -> None:
+        """Nothing arrived for stall_timeout_s and the batch is short (a producer died or
+        data was lost): raise every quota of this version and announce again."""
+        n = max(1, len(self.quotas))
+        inc = math.ceil(deficit / n) + self.cfg.quota_margin
+        self.quotas = {p: q + inc for p, q in self.quotas.items()}
+        self.default_quota += inc
+        self._publish_announce()
+
+    # ----- data -----
+    def feed(self, items: List[Tuple[Chunk, bool]]) -> None:
+        """Accepted chunks in arrival order with their freshness (what intake.drain returns)."""
+        for chunk, fresh in items:
+            key = (chunk.producer_id, chunk.run_id, chunk.episode_id)
+            joined = self.segments.add(chunk, fresh)
+            if self.cfg.reward_scale:
+                self.scaler.observe(key, chunk.reward, chunk.ends_episode)
+            if joined:
+                self.delivered[chunk.producer_id] = self.delivered.get(chunk.producer_id, 0) + chunk.n
+                self._last_progress = self.clock()
+        for k in self.segments.expire():
+            self.scaler.forget(k)
+        for ep in self.segments.pop_finished():
+            self.episodes_total += 1
+            self._episodes_since.append(ep)
+            self.log.log_episode(ep, self.update_index, self.clock() - self.t0)
+
+    def ready(self) -> bool:
+        fresh = self.segments.fresh_steps(self.version - self.cfg.max_lag)
+        if fresh < self.cfg.steps_per_update:
+            self._reached_at = None
+            return False
+        now = self.clock()
+        if self._reached_at is None:
+            self._reached_at = now
+        all_in = bool(self.quotas) and all(self.delivered.get(p, 0) >= q for p, q in self.quotas.items())
+        return all_in or now - self._reached_at >= self.cfg.quota_grace_s
+
+    def poll(self) -> Optional[UpdateResult]:
+        """One turn: intake -> segments -> maybe an update. Never blocks for long."""
+        if self.intake is not None:
+            self.feed(self.intake.drain(self.version, self.cfg.max_lag))
+        if self.ready():
+            return self.update()
+        now = self.clock()
+        if now - self._last_progress > self.cfg.stall_timeout_s:
+            deficit = self.cfg.steps_per_update - self.segments.fresh_steps(self.version - self.cfg.max_lag)
+            if deficit > 0:
+                self._top_up(deficit)
+            self._last_progress = now
+        if now - self._last_announce >= self.cfg.announce_period_s:
+            self._publish_announce()
+        return None
+
+    # ----- the update -----
+    def update(self) -> UpdateResult:
+        t_start = self.clock()
+        segments = self.segments.take(self.version - self.cfg.max_lag)
+        batch = build_batch(segments, self.model, self.scaler if self.cfg.reward_scale else None, self.cfg.ppo)
+        stats = self.updater.update(batch, self.version)
+        if self.cfg.obs_norm:
+            self._update_obs_norm(batch.obs[batch.valid].numpy())
+        lag = max((self.version - int(v) for v in batch.version), default=0)
+        self.version += 1
+        self.training_step += stats.steps
+        self.update_index += 1
+        self._grant_quotas()
+        self._export()
+        if self.update_index % self.cfg.checkpoint_every == 0:
+            self.save_checkpoint()
+        update_s = self.clock() - t_start
+        row = self._update_row(stats, update_s, lag)
+        self.log.log_update(row)
+        self._reached_at = None
+        self._last_progress = self.clock()
+        return UpdateResult(self.update_index, self.version, self.training_step, stats, row)
+
+    def _update_obs_norm(self, obs: np.ndarray) -> None:
+        self.obs_rms.update(obs)
+        with torch.no_grad():
+            self.model.obs_mean.copy_(torch.as_tensor(self.obs_rms.mean, dtype=torch.float32))
+            std = np.maximum(np.sqrt(self.obs_rms.var), self.cfg.obs_norm_min_std)
+            self.model.obs_std.copy_(torch.as_tensor(std, dtype=torch.float32))
+
+    def counters(self) -> IntakeCounters:
+        return self.intake.counters() if self.intake is not None else IntakeCounters()
+
+    def _update_row(self, st: UpdateStats, update_s: float, lag: int) -> Dict[str, Any]:
+        k = self.counters()
+        sc = self.segments.counters
+        row: Dict[str, Any] = {
+            "update": self.update_index, "policy_version": self.version, "training_step": self.training_step,
+            "wall_s": self.clock() - self.t0, "batch_steps": st.steps, "train_steps": st.train_steps,
+            "sequences": st.sequences, "minibatches": st.minibatches, "update_s": update_s,
+            "steps_per_s": st.steps / update_s if update_s > 0 else float("nan"),
+            "reward_std": self.scaler.std, "max_lag": lag, "producers": len(k.producers),
+            "received": k.total("received"), "lost": k.total("lost"), "duplicates": k.total("duplicates"),
+            "stale": k.total("stale"), "restarts": k.total("restarts"),
+            "bad_tag": k.unattributed.bad_tag, "decode_failures": k.unattributed.decode_failures,
+            "wrong_session": k.unattributed.wrong_session, "overflow": k.unattributed.overflow,
+            "context_gaps": sc.context_gaps, "episode_gaps": sc.episode_gaps, "timeouts": sc.timeouts,
+        }
+        row.update({f: getattr(st, f) for f in ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
+                                                "explained_variance", "gate_mean", "grad_norm",
+                                                "max_log_prob_diff", "max_value_diff")})
+        row.update(episode_summary(self._episodes_since))
+        self._episodes_since = []
+        return row
+
+    # ----- lifecycle -----
+    def start(self) -> None:
+        if self.intake is not None:
+            self.intake.start()
+        self._publish_announce()
+
+    def close(self) -> None:
+        if self.intake is not None:
+            self.intake.stop()
+        self.log.close()
+
+    def run(self, max_updates: Optional[int] = None, should_stop: Callable[[], bool] = lambda: False,
+            on_update: Optional[Callable[[UpdateResult], None]] = None) -> None:
+        """Loops poll() until total_steps (or max_updates) or should_stop(); a tqdm bar shows
+        steps, updates, steps/s and the success rate."""
+        bar = None
+        if self.cfg.progress_bar:
+            from tqdm import tqdm
+            bar = tqdm(total=self.cfg.total_steps, initial=self.training_step, unit="step", dynamic_ncols=True)
+        done = 0
+        self.start()
+        try:
+            while self.training_step < self.cfg.total_steps and not should_stop():
+                if max_updates is not None and done >= max_updates:
+                    break
+                r = self.poll()
+                if r is None:
+                    time.sleep(0.005)
+                    continue
+                done += 1
+                if bar is not None:
+                    bar.update(r.stats.steps)
+                    bar.set_postfix(update=r.update, v=r.policy_version, sps=f"{r.row['steps_per_s']:.0f}",
+                                    success=f"{r.row['success_rate']:.2f}", dlogp=f"{r.stats.max_log_prob_diff:.1e}")
+                if on_update is not None:
+                    on_update(r)
+        finally:
+            if bar is not None:
+                bar.close()
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--config", default=None, help="trainer YAML (src/ppo_trainer/config/trainer.yaml)")
+    p.add_argument("--out", default=None, help="output directory (weights/, logs/, checkpoint.pt)")
+    p.add_argument("--variant", default=None)
+    p.add_argument("--fusion", default=None)
+    p.add_argument("--steps", type=int, default=None, help="total training steps")
+    p.add_argument("--prefix", default=None, help="LCM channel prefix")
+    p.add_argument("--key-file", default=None)
+    p.add_argument("--max-updates", type=int, default=None)
+    p.add_argument("--no-resume", action="store_true")
+    args = p.parse_args(argv)
+    cfg = TrainerConfig.from_yaml(args.config) if args.config else TrainerConfig()
+    for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
+                        ("total_steps", args.steps), ("channel_prefix", args.prefix), ("key_file", args.key_file)):
+        if value is not None:
+            setattr(cfg, name, value)
+    if args.no_resume:
+        cfg.resume = False
+    if os.environ.get("UAVNAV_LCM_URL") and args.config is None:
+        cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
+    trainer = Trainer(cfg)
+    print(f"[ppo_trainer] variant {cfg.variant} fusion {trainer.model.config.fusion}; weights -> "
+          f"{os.path.abspath(trainer.weights_dir)}, checkpoint -> {os.path.abspath(trainer.checkpoint_path)}, "
+          f"logs -> {os.path.abspath(trainer.log_dir)}; LCM {cfg.lcm_url} channels "
+          f"{codec.rollout_channel(cfg.channel_prefix)} / {trainer.policy_channel}; "
+          f"{'resumed at update ' + str(trainer.update_index) if trainer.resumed else 'fresh start'}", flush=True)
+    try:
+        trainer.run(args.max_updates)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        trainer.close()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

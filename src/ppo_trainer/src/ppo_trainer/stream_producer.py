@@ -36,6 +36,7 @@ OBS_DIM = 369
 class ToyCorridorConfig:
     goal_distance_m: float = 8.0
     half_width_m: float = 2.0
+    back_wall_m: float = -1.0  # out of bounds behind the start
     dt_s: float = 0.05
     t_max: int = 120
     goal_radius_m: float = 0.5
@@ -92,7 +93,7 @@ class ToyCorridorEnv:
         self.t += 1
         d = float(np.linalg.norm(self.goal - self.pos))
         reached = d < c.goal_radius_m
-        crashed = abs(self.pos[1]) > c.half_width_m or self.pos[0] < -1.0
+        crashed = abs(self.pos[1]) > c.half_width_m or self.pos[0] < c.back_wall_m
         terminated = reached or crashed
         terms[4] = c.progress_k * (d_prev - (0.0 if terminated else c.gamma * d))
         if reached:

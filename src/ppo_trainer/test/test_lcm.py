@@ -1,0 +1,111 @@
+"""The wire codec: envelope tag layout, chunk and announce round trips, payload validation."""
+
+import hashlib
+import hmac
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from chunk_factory import make_chunk
+from ppo_trainer import lcm_codec as codec
+
+KEY = bytes(range(32))
+
+
+def test_tag_is_hmac_sha256_of_channel_session_big_endian_and_payload():
+    payload = b"\x01\x02payload"
+    expected = hmac.new(KEY, b"P_ROLLOUT" + struct.pack(">q", 0x0102030405060708) + payload, hashlib.sha256).digest()
+    assert codec.envelope_tag(KEY, "P_ROLLOUT", 0x0102030405060708, payload) == expected
+    data = codec.seal(KEY, "P_ROLLOUT", 0x0102030405060708, payload)
+    assert data.endswith(expected)
+
+
+def test_open_envelope_returns_session_and_payload_and_refuses_other_channel_or_key():
+    data = codec.seal(KEY, "A", -5, b"xyz")
+    assert codec.open_envelope(KEY, "A", data) == (-5, b"xyz")
+    with pytest.raises(codec.EnvelopeError) as e:
+        codec.open_envelope(KEY, "B", data)
+    assert e.value.kind == "bad_tag"
+    with pytest.raises(codec.EnvelopeError) as e:
+        codec.open_envelope(bytes(32), "A", data)
+    assert e.value.kind == "bad_tag" and "key id" in str(e.value)
+
+
+@pytest.mark.parametrize("mutate", [lambda d: d[:-1], lambda d: d + b"\0", lambda d: b"\0" * 8 + d[8:],
+                                    lambda d: b"garbage"])
+def test_open_envelope_reports_decode_error_for_truncated_extended_or_foreign_bytes(mutate):
+    data = codec.seal(KEY, "A", 1, b"0123456789")
+    with pytest.raises(codec.EnvelopeError) as e:
+        codec.open_envelope(KEY, "A", mutate(data))
+    assert e.value.kind == "decode"
+
+
+def test_chunk_round_trip_keeps_every_field_and_fits_one_datagram():
+    c = make_chunk(first_step=64, n=32, producer_id=3, run_id=44, episode_id=9, sequence=17, version=5,
+                   end_reason=codec.END_TIME_LIMIT, bootstrap=2.5, memory_start=10)
+    payload = codec.encode_chunk(c)
+    assert len(codec.seal(KEY, "P_ROLLOUT", 1, payload)) < 60_000
+    d = codec.decode_chunk(payload)
+    for name in ("producer_id", "run_id", "episode_id", "sequence", "first_step", "memory_start",
+                 "policy_version", "end_reason"):
+        assert getattr(d, name) == getattr(c, name), name
+    for name in ("obs", "u", "log_prob", "value", "reward", "reward_terms", "collided", "terminated",
+                 "truncated", "lstm_h", "lstm_c"):
+        np.testing.assert_array_equal(getattr(d, name), getattr(c, name), err_msg=name)
+    assert d.bootstrap_value == 2.5
+    assert d.obs.dtype == np.float32 and d.obs.shape == (32, 369)
+    assert not d.obs.flags.owndata  # a view of the payload: one numpy call, no copy per value
+
+
+def test_chunk_without_lstm_and_nan_bootstrap_decodes():
+    d = codec.decode_chunk(codec.encode_chunk(make_chunk(n=5, lstm_dim=0)))
+    assert d.lstm_h is None and d.lstm_c is None and math.isnan(d.bootstrap_value) and d.n == 5
+
+
+@pytest.mark.parametrize("break_it, message", [
+    (lambda c: setattr(c, "end_reason", codec.END_GOAL), "end_reason"),
+    (lambda c: c.terminated.__setitem__(3, True), "before the chunk's last step"),
+    (lambda c: c.obs.__setitem__((0, 0), np.nan), "non-finite"),
+    (lambda c: setattr(c, "memory_start", 40), "memory_start"),
+])
+def test_decode_chunk_rejects_inconsistent_payloads(break_it, message):
+    c = make_chunk(first_step=32, n=8)
+    break_it(c)
+    with pytest.raises(codec.PayloadError, match=message):
+        codec.decode_chunk(codec.encode_chunk(c))
+
+
+def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():
+    payload = codec.encode_chunk(make_chunk(n=4))
+    with pytest.raises(codec.PayloadError, match="obs"):
+        codec.decode_chunk(payload, obs_dim=368)
+    with pytest.raises(codec.PayloadError):
+        codec.decode_chunk(payload[:-10])
+    with pytest.raises(codec.PayloadError, match="after the message"):
+        codec.decode_chunk(payload + b"\0\0")
+
+
+def test_announce_round_trip_and_quota_for_listed_and_unlisted_producers():
+    a = codec.Announce(version=7, sha256=hashlib.sha256(b"w").digest(), path="/tmp/p.uavw", training_step=99,
+                       default_quota=100, quotas={5: 600, 2: 300}, blob_size=1234, blob_pieces=0)
+    d = codec.decode_announce(codec.encode_announce(a))
+    assert d == a
+    assert d.quota_for(5) == 600 and d.quota_for(42) == 100
+
+
+def test_read_key_file_parses_hex_and_rejects_short_keys(tmp_path):
+    good = tmp_path / "k"
+    good.write_text("00112233445566778899aabbccddeeff\n0011\n")
+    assert codec.read_key_file(str(good)) == bytes.fromhex("00112233445566778899aabbccddeeff0011")
+    short = tmp_path / "s"
+    short.write_text("0011")
+    with pytest.raises(ValueError, match="at least"):
+        codec.read_key_file(str(short))
+    with pytest.raises(ValueError):
+        codec.read_key_file(str(tmp_path / "missing"))
+
+
+def test_key_id_is_first_four_sha256_bytes_signed():
+    assert codec.key_id_for(KEY) == struct.unpack(">i", hashlib.sha256(KEY).digest()[:4])[0]

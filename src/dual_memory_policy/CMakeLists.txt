@@ -52,3 +52,26 @@ install(TARGETS dual_memory_policy_core policy_replay
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+
+# ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
+add_library(dual_memory_policy_ros
+  src/node/node_logic.cpp
+  src/node/policy_params.cpp
+  src/node/policy_ros.cpp)
+target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
+target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core ${catkin_LIBRARIES})
+add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS})
+
+add_executable(policy_node src/node/policy_node.cpp)
+target_link_libraries(policy_node dual_memory_policy_ros)
+install(TARGETS policy_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # node_logic has no ROS headers; this gtest needs no master.
+  catkin_add_gtest(test_node_logic test/test_node_logic.cpp src/node/node_logic.cpp)
+  target_include_directories(test_node_logic PRIVATE src/node)
+  target_link_libraries(test_node_logic dual_memory_policy_core gtest_main)
+  # The cross-package rostests of policy_node live in the repository's top-level test/
+  # (scripts/run_tests.sh runs them with `rostest <file>`).
+endif()

@@ -1,0 +1,13 @@
+# policy_node parameters (private; launch/policy.launch loads this file with <rosparam> and sets
+# weights, mode and enabled from its args). SI units. docs/policy_node.md describes each.
+
+# weights: /path/to/policy.uavw  # required: weight file (docs/weight_format.md); refused -> exit
+mode: deterministic       # deterministic: mean action; explore: sampled u (training producers)
+enabled: false            # publish nothing until ~enable (std_srvs/SetBool); sim launch files set true
+# goal: [28.5, 0.0, 1.5]  # goal in map [m], used when no `episode` topic is published (real vehicle)
+sensor_timeout_s: 0.25    # scan or odometry silent this long (ROS time) -> zero-velocity setpoints at 20 Hz
+# frame_prefix: uav0      # default: the node's namespace without the leading slash
+seed: 0                   # explore sampler seed; 0 draws one from the OS
+diagnostics_period_s: 1.0 # wall-clock period of the /diagnostics status
+latency_window: 200       # ticks (10 s at 20 Hz) behind the latency median / p99 / max
+overrun_threshold_s: 0.05 # a tick (scan received -> setpoint published) slower than this is an overrun

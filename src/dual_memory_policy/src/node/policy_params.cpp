@@ -1,0 +1,114 @@
+#include "policy_params.hpp"
+
+#include <cmath>
+#include <iterator>
+#include <set>
+#include <stdexcept>
+
+namespace dual_memory_policy {
+namespace node {
+namespace {
+
+const char* const kParamNames[] = {"weights", "mode", "enabled", "goal", "sensor_timeout_s",
+                                   "frame_prefix", "seed", "diagnostics_period_s",
+                                   "latency_window", "overrun_threshold_s"};
+
+[[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name,
+                           const std::string& what) {
+  throw std::invalid_argument("parameter " + pnh.resolveName(name) + ": " + what);
+}
+
+template <typename T>
+bool readOptional(const ros::NodeHandle& pnh, const std::string& name, T& value,
+                  const char* expected) {
+  if (!pnh.hasParam(name)) return false;
+  if (!pnh.getParam(name, value)) badParam(pnh, name, std::string("expected ") + expected);
+  return true;
+}
+
+void readPositive(const ros::NodeHandle& pnh, const std::string& name, double& value) {
+  if (readOptional(pnh, name, value, "a number") && !(std::isfinite(value) && value > 0.0)) {
+    badParam(pnh, name, "must be a finite number > 0");
+  }
+}
+
+// [x, y, z] with ints or doubles (YAML writes 28 as an int; roscpp's vector<double> refuses it).
+Eigen::Vector3d readPoint(const ros::NodeHandle& pnh, const std::string& name,
+                          XmlRpc::XmlRpcValue& value) {
+  const char* expected = "expected a list [x, y, z] of 3 finite numbers (map frame, m)";
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeArray || value.size() != 3) {
+    badParam(pnh, name, expected);
+  }
+  Eigen::Vector3d point;
+  for (int i = 0; i < 3; ++i) {
+    XmlRpc::XmlRpcValue& v = value[i];
+    if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
+      point[i] = static_cast<int>(v);
+    } else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) {
+      point[i] = static_cast<double>(v);
+    } else {
+      badParam(pnh, name, expected);
+    }
+    if (!std::isfinite(point[i])) badParam(pnh, name, expected);
+  }
+  return point;
+}
+
+}  // namespace
+
+const char* modeName(PolicyMode mode) {
+  return mode == PolicyMode::kExplore ? "explore" : "deterministic";
+}
+
+PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
+  PolicyNodeParams p;
+  if (!readOptional(pnh, "weights", p.weights, "a file path") || p.weights.empty()) {
+    badParam(pnh, "weights", "required: the policy weight file (docs/weight_format.md)");
+  }
+  std::string mode = modeName(p.mode);
+  readOptional(pnh, "mode", mode, "a string");
+  if (mode == "deterministic") {
+    p.mode = PolicyMode::kDeterministic;
+  } else if (mode == "explore") {
+    p.mode = PolicyMode::kExplore;
+  } else {
+    badParam(pnh, "mode", "expected 'deterministic' or 'explore', got '" + mode + "'");
+  }
+  readOptional(pnh, "enabled", p.enabled, "a bool");
+
+  XmlRpc::XmlRpcValue goal;
+  if (readOptional(pnh, "goal", goal, "a list [x, y, z] of numbers")) {
+    p.goal_map_m = readPoint(pnh, "goal", goal);
+  }
+
+  readPositive(pnh, "sensor_timeout_s", p.sensor_timeout_s);
+  readOptional(pnh, "frame_prefix", p.frame_prefix, "a string");
+  int seed = 0;
+  if (readOptional(pnh, "seed", seed, "an integer")) {
+    if (seed < 0) badParam(pnh, "seed", "must be >= 0 (0: drawn from the OS)");
+    p.seed = static_cast<uint64_t>(seed);
+  }
+  readPositive(pnh, "diagnostics_period_s", p.diagnostics_period_s);
+  if (readOptional(pnh, "latency_window", p.latency_window, "an integer") &&
+      p.latency_window < 1) {
+    badParam(pnh, "latency_window", "must be >= 1");
+  }
+  readPositive(pnh, "overrun_threshold_s", p.overrun_threshold_s);
+  return p;
+}
+
+std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh) {
+  const std::set<std::string> known(std::begin(kParamNames), std::end(kParamNames));
+  std::vector<std::string> all, unknown;
+  if (!pnh.getParamNames(all)) return unknown;
+  const std::string prefix = pnh.getNamespace() + "/";
+  for (const std::string& full : all) {
+    if (full.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string name = full.substr(prefix.size());
+    if (known.count(name) == 0) unknown.push_back(name);
+  }
+  return unknown;
+}
+
+}  // namespace node
+}  // namespace dual_memory_policy

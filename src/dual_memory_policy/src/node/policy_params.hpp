@@ -1,0 +1,42 @@
+// Reads policy_node's private parameters (config/policy_node.yaml) into a plain struct, keeping
+// ROS parameter parsing out of the node class and the core (rotors_simulator style).
+#pragma once
+
+#include <ros/node_handle.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dual_memory_policy {
+namespace node {
+
+enum class PolicyMode { kDeterministic, kExplore };
+
+const char* modeName(PolicyMode mode);
+
+struct PolicyNodeParams {
+  std::string weights;                        // ~weights: required
+  PolicyMode mode = PolicyMode::kDeterministic;
+  bool enabled = false;                       // publish only after ~enable (real vehicles)
+  std::optional<Eigen::Vector3d> goal_map_m;  // ~goal [x, y, z] in map: used without `episode`
+  double sensor_timeout_s = 0.25;             // ROS time without scan or odom -> zero setpoint
+  std::string frame_prefix;                   // empty: the namespace without the leading slash
+  uint64_t seed = 0;                          // explore sampler; 0 draws one from the OS
+  double diagnostics_period_s = 1.0;          // wall clock
+  int latency_window = 200;                   // ticks in the latency statistics
+  double overrun_threshold_s = 0.05;          // a tick slower than this is an overrun
+};
+
+// Throws std::invalid_argument naming the parameter if one is missing (weights), has the wrong
+// type or is out of range.
+PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh);
+
+// Names under pnh's namespace that readPolicyNodeParams does not know (YAML typos).
+std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh);
+
+}  // namespace node
+}  // namespace dual_memory_policy

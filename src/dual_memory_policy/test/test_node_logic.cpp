@@ -1,0 +1,163 @@
+// The policy node's ROS-free decisions (src/node/node_logic.hpp): scan geometry checks, the
+// memory reset rule, latency statistics and the wall-clock throttle.
+#include "node_logic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace dual_memory_policy {
+namespace node {
+namespace {
+
+constexpr double kInc = 2.0 * M_PI / 360.0;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+TEST(ScanGeometry, test_standard_360_beam_scan_is_accepted) {
+  EXPECT_EQ(scanGeometryError(360, -M_PI, kInc, 0.06, 5.0), "");
+}
+
+TEST(ScanGeometry, test_other_fov_and_beam_count_are_accepted) {
+  EXPECT_EQ(scanGeometryError(1081, -3.0 * M_PI / 4.0, 1.5 * M_PI / 1080.0, 0.1, 30.0), "");
+}
+
+TEST(ScanGeometry, test_non_positive_increment_is_refused_as_out_of_order) {
+  EXPECT_NE(scanGeometryError(360, M_PI, -kInc, 0.06, 5.0).find("out of order"), std::string::npos);
+  EXPECT_NE(scanGeometryError(360, -M_PI, 0.0, 0.06, 5.0).find("out of order"), std::string::npos);
+}
+
+TEST(ScanGeometry, test_non_finite_angles_are_refused) {
+  EXPECT_NE(scanGeometryError(360, kNaN, kInc, 0.06, 5.0).find("non-finite"), std::string::npos);
+  EXPECT_NE(scanGeometryError(360, -M_PI, kNaN, 0.06, 5.0).find("non-finite"), std::string::npos);
+  EXPECT_NE(scanGeometryError(360, -M_PI, std::numeric_limits<double>::infinity(), 0.06, 5.0)
+                .find("non-finite"),
+            std::string::npos);
+}
+
+TEST(ScanGeometry, test_empty_scan_and_bad_range_limits_are_refused) {
+  EXPECT_EQ(scanGeometryError(0, -M_PI, kInc, 0.06, 5.0), "no beams");
+  EXPECT_NE(scanGeometryError(360, -M_PI, kInc, 0.06, kNaN).find("range"), std::string::npos);
+  EXPECT_NE(scanGeometryError(360, -M_PI, kInc, 5.0, 0.06).find("range"), std::string::npos);
+}
+
+EpisodeInfo ep(uint32_t id, uint32_t step, bool done = false) { return EpisodeInfo{id, step, done}; }
+
+TEST(EpisodeMemoryRule, test_first_step_resets) {
+  EpisodeMemoryRule rule(600);
+  EXPECT_TRUE(rule.needsReset(std::nullopt, 0));
+  EXPECT_TRUE(rule.needsReset(ep(1, 7), 0));
+}
+
+TEST(EpisodeMemoryRule, test_consecutive_steps_of_one_episode_keep_memory) {
+  EpisodeMemoryRule rule(600);
+  EXPECT_TRUE(rule.stepped(ep(1, 0), true));
+  for (uint32_t s = 1; s < 10; ++s) {
+    EXPECT_FALSE(rule.needsReset(ep(1, s), static_cast<int>(s)));
+    EXPECT_FALSE(rule.stepped(ep(1, s), false));
+  }
+  EXPECT_EQ(rule.gaps(), 0u);
+  EXPECT_EQ(rule.memoryStartStep(), 0u);
+}
+
+TEST(EpisodeMemoryRule, test_new_episode_id_step_zero_or_terminal_predecessor_resets) {
+  EpisodeMemoryRule rule(600);
+  rule.stepped(ep(1, 0), true);
+  rule.stepped(ep(1, 1), false);
+  EXPECT_TRUE(rule.needsReset(ep(2, 0), 2));
+  EXPECT_TRUE(rule.needsReset(ep(2, 5), 2));  // id changed even without a step 0
+  EXPECT_TRUE(rule.needsReset(ep(1, 0), 2));  // same id, step 0 (a restarted simulator)
+  rule.stepped(ep(1, 2, /*done=*/true), false);
+  EXPECT_TRUE(rule.needsReset(ep(1, 3), 3));  // whatever follows a terminal observation
+}
+
+TEST(EpisodeMemoryRule, test_memory_resets_at_t_max_like_the_core) {
+  EpisodeMemoryRule rule(600);
+  rule.stepped(ep(1, 0), true);
+  EXPECT_FALSE(rule.needsReset(ep(1, 599), 599));
+  EXPECT_TRUE(rule.needsReset(ep(1, 600), 600));
+  EXPECT_TRUE(rule.needsReset(std::nullopt, 600));
+  EXPECT_FALSE(rule.needsReset(std::nullopt, 599));
+}
+
+TEST(EpisodeMemoryRule, test_skipped_episode_step_counts_a_gap) {
+  EpisodeMemoryRule rule(600);
+  rule.stepped(ep(1, 0), true);
+  rule.stepped(ep(1, 1), false);
+  rule.stepped(ep(1, 3), false);
+  EXPECT_EQ(rule.gaps(), 1u);
+}
+
+TEST(EpisodeMemoryRule, test_forced_reset_mid_episode_sets_memory_start_without_gap) {
+  EpisodeMemoryRule rule(600);
+  rule.stepped(ep(1, 0), true);
+  rule.stepped(ep(1, 1), false);
+  rule.memoryReset();  // e.g. a model swap
+  EXPECT_TRUE(rule.stepped(ep(1, 5), false));
+  EXPECT_EQ(rule.memoryStartStep(), 5u);
+  EXPECT_EQ(rule.gaps(), 0u);
+  EXPECT_FALSE(rule.stepped(ep(1, 6), false));
+}
+
+TEST(EpisodeMemoryRule, test_episode_information_appearing_late_realigns_memory) {
+  EpisodeMemoryRule rule(600);
+  rule.stepped(std::nullopt, true);
+  EXPECT_FALSE(rule.needsReset(std::nullopt, 1));
+  EXPECT_TRUE(rule.needsReset(ep(4, 12), 1));
+}
+
+TEST(LatencyWindow, test_empty_window_reports_zero_samples) {
+  LatencyWindow w(10, 0.05);
+  const LatencySummary s = w.summary();
+  EXPECT_EQ(s.samples, 0u);
+  EXPECT_EQ(s.total_samples, 0u);
+  EXPECT_EQ(s.max_s, 0.0);
+}
+
+TEST(LatencyWindow, test_nearest_rank_median_p99_and_max_of_1_to_100) {
+  LatencyWindow w(100, 0.05);
+  for (int i = 1; i <= 100; ++i) w.add(i * 1e-3);
+  const LatencySummary s = w.summary();
+  EXPECT_EQ(s.samples, 100u);
+  EXPECT_DOUBLE_EQ(s.median_s, 50e-3);
+  EXPECT_DOUBLE_EQ(s.p99_s, 99e-3);
+  EXPECT_DOUBLE_EQ(s.max_s, 100e-3);
+  EXPECT_EQ(s.window_overruns, 50u);  // 51..100 ms are above 50 ms
+  EXPECT_EQ(s.total_overruns, 50u);
+}
+
+TEST(LatencyWindow, test_window_keeps_only_the_latest_samples_but_totals_keep_all) {
+  LatencyWindow w(4, 0.05);
+  w.add(0.2);  // overrun, then pushed out of the window
+  for (int i = 0; i < 4; ++i) w.add(0.001 * (i + 1));
+  const LatencySummary s = w.summary();
+  EXPECT_EQ(s.samples, 4u);
+  EXPECT_DOUBLE_EQ(s.max_s, 0.004);
+  EXPECT_DOUBLE_EQ(s.median_s, 0.002);
+  EXPECT_EQ(s.window_overruns, 0u);
+  EXPECT_EQ(s.total_overruns, 1u);
+  EXPECT_EQ(s.total_samples, 5u);
+}
+
+TEST(WallThrottle, test_messages_within_period_are_held_back_and_counted) {
+  using std::chrono::milliseconds;
+  const auto t0 = std::chrono::steady_clock::time_point() + std::chrono::hours(1);
+  WallThrottle t(0.1);
+  EXPECT_TRUE(t.ready(t0));
+  EXPECT_FALSE(t.ready(t0 + milliseconds(10)));
+  EXPECT_FALSE(t.ready(t0 + milliseconds(99)));
+  EXPECT_TRUE(t.ready(t0 + milliseconds(100)));
+  EXPECT_EQ(t.suppressed(), 2u);
+  EXPECT_TRUE(t.ready(t0 + milliseconds(250)));
+  EXPECT_EQ(t.suppressed(), 0u);
+}
+
+TEST(AllFinite, test_nan_or_inf_component_is_detected) {
+  EXPECT_TRUE(allFinite(Action{0.f, 1.f, -1.f, 2.f}));
+  EXPECT_FALSE(allFinite(Action{0.f, std::numeric_limits<float>::quiet_NaN(), 0.f, 0.f}));
+  EXPECT_FALSE(allFinite(Action{0.f, 0.f, 0.f, -std::numeric_limits<float>::infinity()}));
+}
+
+}  // namespace
+}  // namespace node
+}  // namespace dual_memory_policy

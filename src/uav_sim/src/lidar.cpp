@@ -140,6 +140,8 @@ void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, 
       p.plane_offset = nrm.dot(origin_m) - pl[3];
       if (std::abs(p.plane_offset) > range) continue;
       p.u = Eigen::Vector3d(nrm.dot(bx), nrm.dot(by), 0.0);  // n . beam = cos*u.x + sin*u.y
+      // |n . beam| <= |u|, and a hit within range needs |n . beam| >= |offset| / range.
+      if (std::hypot(p.u.x(), p.u.y()) * range < std::abs(p.plane_offset)) continue;
       castBeams(p, 0, kNumBeams);
       continue;
     }
@@ -169,7 +171,46 @@ void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, 
       }
     }
     const dReal* pos = dGeomGetPosition(g);
-    const Eigen::Matrix3d rt = odeRotation(g).transpose();
+    const Eigen::Matrix3d rb = odeRotation(g);
+    const Eigen::Matrix3d rt = rb.transpose();
+    if (p.cls == dBoxClass && n_beams == kNumBeams && bz.z() > 0.2 && rb(2, 2) == 1.0) {
+      // An upright box (a long wall): its cut with the beam plane is the quadrilateral where its
+      // four vertical edges meet the plane; only beams within that polygon's angular span can hit.
+      dVector3 len;
+      dGeomBoxGetLengths(g, len);
+      const Eigen::Vector2d ex = 0.5 * len[0] * rb.col(0).head<2>(), ey = 0.5 * len[1] * rb.col(1).head<2>();
+      const Eigen::Vector2d centre(pos[0], pos[1]);
+      const Eigen::Vector2d corners[4] = {centre + ex + ey, centre - ex + ey, centre - ex - ey, centre + ex - ey};
+      Eigen::Vector2d poly[4];
+      for (int j = 0; j < 4; ++j) {
+        const double z = origin_m.z() - (bz.x() * (corners[j].x() - origin_m.x()) +
+                                         bz.y() * (corners[j].y() - origin_m.y())) / bz.z();
+        const Eigen::Vector3d q(corners[j].x() - origin_m.x(), corners[j].y() - origin_m.y(), z - origin_m.z());
+        poly[j] = Eigen::Vector2d(q.dot(bx), q.dot(by));
+      }
+      int sign = 0;
+      bool inside = true;
+      for (int j = 0; j < 4 && inside; ++j) {
+        const Eigen::Vector2d e = poly[(j + 1) % 4] - poly[j];
+        const double cross = e.x() * -poly[j].y() - e.y() * -poly[j].x();
+        const int sj = cross > 0.0 ? 1 : -1;
+        inside = sign == 0 || sj == sign;
+        sign = sj;
+      }
+      if (!inside) {
+        const double a0 = std::atan2(poly[0].y(), poly[0].x());
+        double dmin = 0.0, dmax = 0.0;
+        for (int j = 1; j < 4; ++j) {
+          const double dj = std::remainder(std::atan2(poly[j].y(), poly[j].x()) - a0, 2.0 * M_PI);
+          dmin = std::min(dmin, dj);
+          dmax = std::max(dmax, dj);
+        }
+        const int lo = static_cast<int>(std::floor((a0 + dmin + M_PI) / step)) - 1;
+        const int hi = static_cast<int>(std::ceil((a0 + dmax + M_PI) / step)) + 1;
+        first = ((lo % kNumBeams) + kNumBeams) % kNumBeams;
+        n_beams = std::min(kNumBeams, hi - lo + 1);
+      }
+    }
     p.origin = rt * (origin_m - Eigen::Vector3d(pos[0], pos[1], pos[2]));
     p.u = rt * bx;
     p.v = rt * by;
@@ -212,12 +253,12 @@ void Lidar::castOdeRays(dSpaceID world_space, const Eigen::Vector3d& origin_m, c
 }
 
 void Lidar::finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, double stamp_s, LidarScan& scan) const {
-  GaussianSource gauss;
+  const Ziggurat& gauss = Ziggurat::instance();
   scan.range_min_m = params_.range_min_m;
   scan.range_max_m = params_.range_max_m;
   scan.stamp_s = stamp_s;
   for (int i = 0; i < kNumBeams; ++i) {
-    const double noise = params_.noise_sd_m * gauss.next(rng);  // drawn for every beam: fixed stream use
+    const double noise = params_.noise_sd_m * gauss(rng);  // drawn for every beam
     const double r = true_ranges[i] + noise;
     if (!std::isfinite(true_ranges[i]) || r > params_.range_max_m) {
       scan.ranges_m[i] = std::numeric_limits<float>::infinity();

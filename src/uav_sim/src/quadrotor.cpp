@@ -104,6 +104,19 @@ VehicleState Quadrotor::state() const {
   return s;
 }
 
+ControlInput Quadrotor::kinematics() const {
+  const dReal* p = dBodyGetPosition(body_);
+  const dReal* q = dBodyGetQuaternion(body_);
+  const dReal* v = dBodyGetLinearVel(body_);
+  const dReal* w = dBodyGetAngularVel(body_);
+  ControlInput k;
+  k.position_m = Eigen::Vector3d(p[0], p[1], p[2]);
+  k.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  k.velocity_world_mps = Eigen::Vector3d(v[0], v[1], v[2]);
+  k.angular_velocity_body_radps = k.rotation.transpose() * Eigen::Vector3d(w[0], w[1], w[2]);
+  return k;
+}
+
 void Quadrotor::setState(const VehicleState& state) {
   const Eigen::Quaterniond q = state.orientation.normalized();
   const Eigen::Matrix3d r = q.toRotationMatrix();

@@ -21,11 +21,6 @@ namespace {
 
 constexpr uint64_t kEpisodeSalt = 0x455049534F444500ULL;
 
-bool isFinite(const VehicleState& s) {
-  return s.position_m.allFinite() && s.orientation.coeffs().allFinite() && s.linear_velocity_body_mps.allFinite() &&
-         s.angular_velocity_body_radps.allFinite();
-}
-
 double yawOf(const Eigen::Matrix3d& r) { return std::atan2(r(1, 0), r(0, 0)); }
 
 }  // namespace
@@ -122,34 +117,35 @@ struct Simulator::Impl {
     bool any_contact = false;
     bool crashed = false, out = false, goal = false;
     const double cos_crash_tilt = std::cos(rp.crash_tilt_rad);
+    ControlInput kin = quad->kinematics();
+    bool finite = true;
     for (int k = 0; k < substeps; ++k) {
-      const Eigen::Vector3d pos = quad->position_m();
-      const Eigen::Matrix3d r = quad->rotation();
-      ControlInput in{pos, quad->velocityWorld_mps(), r, quad->state().angular_velocity_body_radps};
-      const Eigen::Vector4d cmd = controller.update(target(pos, r), in, dt_s);
+      const Eigen::Vector4d cmd = controller.update(target(kin.position_m, kin.rotation), kin, dt_s);
       quad->applyRotorCommands(cmd, dt_s);
       const ContactSummary contact = world->collide(quad->geom(), quad->body());
-      // ODE's global RNG is per process: keep this simulator's stream across interleaved envs.
+      // QuickStep (iterative LCP) measured ~20 % faster than dWorldStep here. It reorders
+      // constraints with ODE's process-global RNG: keep this simulator's own stream.
       dRandSetSeed(ode_seed);
-      dWorldStep(world->odeWorld(), dt_s);
+      dWorldQuickStep(world->odeWorld(), dt_s);
       ode_seed = dRandGetSeed();
       world->advanceMovers(dt_s);
       ++substep_count;
-
       any_contact = any_contact || contact.any;
-      const VehicleState s = quad->state();
-      if (!isFinite(s)) {
+
+      kin = quad->kinematics();
+      if (!(kin.position_m.allFinite() && kin.velocity_world_mps.allFinite() && kin.rotation.allFinite() &&
+            kin.angular_velocity_body_radps.allFinite())) {
         crashed = true;  // never expected with soft contacts; ends the episode defined-ly
+        finite = false;
         break;
       }
       if (crashed || out || goal) continue;  // the first terminal cause wins
-      const Eigen::Matrix3d rn = s.orientation.toRotationMatrix();
-      if (contact.floor || rn(2, 2) < cos_crash_tilt) {
+      const Eigen::Vector3d& p = kin.position_m;
+      if (contact.floor || kin.rotation(2, 2) < cos_crash_tilt) {
         crashed = true;
-      } else if (s.position_m.x() < 0.0 || s.position_m.x() > wp.length_m || s.position_m.z() > wp.height_m ||
-                 std::abs(s.position_m.y()) > 0.5 * wp.width_m) {
+      } else if (p.x() < 0.0 || p.x() > wp.length_m || p.z() > wp.height_m || std::abs(p.y()) > 0.5 * wp.width_m) {
         out = true;
-      } else if ((s.position_m - episode.goal_m).norm() <= rp.goal_radius_m) {
+      } else if ((p - episode.goal_m).norm() <= rp.goal_radius_m) {
         goal = true;
       }
     }
@@ -160,7 +156,7 @@ struct Simulator::Impl {
         contact_steps_in_row * substeps * dt_s >= rp.crash_contact_s - 0.5 * dt_s) {
       crashed = true;
     }
-    if (isFinite(quad->state())) takeScan();
+    if (finite) takeScan();
 
     StepInfo info;
     info.step = last.step + 1;
@@ -173,14 +169,13 @@ struct Simulator::Impl {
     info.truncated = !info.terminated && info.step >= rp.t_max_steps;
     prev_step_contact = any_contact;
 
-    const VehicleState s = quad->state();
-    const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
+    const Eigen::Matrix3d& r = kin.rotation;
     RewardInputs ri;
     ri.prev_goal_distance_m = prev_goal_distance_m;
-    ri.goal_distance_m = (s.position_m - episode.goal_m).norm();
+    ri.goal_distance_m = (kin.position_m - episode.goal_m).norm();
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
-    ri.velocity_world_mps = r * s.linear_velocity_body_mps;
+    ri.velocity_world_mps = kin.velocity_world_mps;
     ri.prev_velocity_world_mps = prev_velocity_mps;
     ri.collided = info.collided;
     ri.reached_goal = goal;

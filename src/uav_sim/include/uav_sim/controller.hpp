@@ -19,13 +19,6 @@ struct ControlTarget {
   double yaw_rate_radps = 0.0;                                  // 0 when holding
 };
 
-struct ControlInput {
-  Eigen::Vector3d position_m;
-  Eigen::Vector3d velocity_world_mps;
-  Eigen::Matrix3d rotation;           // base_link -> odom
-  Eigen::Vector3d angular_velocity_body_radps;
-};
-
 class Controller {
  public:
   Controller(const ControllerParams& params, const VehicleParams& vehicle);

@@ -12,6 +12,13 @@ namespace uav_sim {
 
 constexpr double kGravity_mps2 = 9.81;
 
+struct ControlInput {
+  Eigen::Vector3d position_m;
+  Eigen::Vector3d velocity_world_mps;
+  Eigen::Matrix3d rotation;  // base_link -> odom
+  Eigen::Vector3d angular_velocity_body_radps;
+};
+
 // Rotor order and geometry (FLU body frame, d = arm/sqrt(2)):
 // 0 front-right (+d,-d), 1 rear-left (-d,+d): reaction torque +z;
 // 2 front-left (+d,+d), 3 rear-right (-d,-d): reaction torque -z.
@@ -44,6 +51,7 @@ class Quadrotor {
   dBodyID body() const { return body_; }
   dGeomID geom() const { return geom_; }
   VehicleState state() const;
+  ControlInput kinematics() const;  // the same state as the controller reads it (one conversion)
   Eigen::Vector3d position_m() const;
   Eigen::Vector3d velocityWorld_mps() const;
   Eigen::Matrix3d rotation() const;  // base_link -> odom

@@ -1,0 +1,28 @@
+<!-- `make fly`: the simulator in real time and the scripted waypoint pilot, which prints each
+     episode's outcome and ends the launch after `episodes` episodes (0 = fly forever).
+     roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] -->
+<launch>
+  <arg name="ns" default="uav0"/>
+  <!-- episodes to fly before shutting down; 0 = forever -->
+  <arg name="episodes" default="3"/>
+  <!-- layouts the episodes cycle through, e.g. "[0,1,2]"; 6..11 have moving obstacles -->
+  <arg name="layout" default="0"/>
+  <arg name="layouts" default="[$(arg layout)]"/>
+  <arg name="seed" default="1"/>
+  <!-- pilot's forward speed in free space [m/s] -->
+  <arg name="cruise_mps" default="2.0"/>
+
+  <include file="$(dirname)/sim.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="mode" value="realtime"/>
+    <arg name="layouts" value="$(arg layouts)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="output" value="log"/>
+  </include>
+  <group ns="$(arg ns)">
+    <node pkg="uav_sim" type="waypoint_pilot.py" name="waypoint_pilot" output="screen" required="true">
+      <param name="episodes" value="$(arg episodes)"/>
+      <param name="cruise_mps" value="$(arg cruise_mps)"/>
+    </node>
+  </group>
+</launch>

@@ -91,7 +91,7 @@ def test_trainer_log_probs_of_chunks_match_the_streaming_producer(c, reset_memor
     assert {ch.memory_start for ch in fresh} == {150 if reset_memory else 0}
     batch = build_batch(segments, m1, None, PPOConfig())
     assert int(batch.valid.sum()) == sum(ch.n for ch in fresh)
-    max_lp, max_v, gate = PPOUpdater(m1, PPOConfig()).check(batch, version=1)
+    max_lp, max_v, gate, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=1)
     assert max_lp < 1e-4 and max_v < 1e-4
     assert math.isnan(gate) == (not m1.config.has_gate)
 
@@ -100,7 +100,7 @@ def test_check_reports_a_producer_log_prob_that_disagrees():
     m1, segments, _ = produce_across_a_swap(PolicyConfig(variant="dual"), False)
     segments[0].chunks[1].log_prob[5] += 0.5
     batch = build_batch(segments, m1, None, PPOConfig())
-    max_lp, _, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=1)
+    max_lp, _, _, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=1)
     assert max_lp == pytest.approx(0.5, abs=1e-3)
 
 
@@ -115,3 +115,28 @@ def test_update_with_zero_learning_rate_keeps_ratio_one_and_normal_rate_moves_th
     assert st.approx_kl > 1e-6
     after = PPOUpdater(m1, PPOConfig()).check(batch, version=1)[0]
     assert after > 1e-3  # the policy moved
+
+
+@pytest.mark.parametrize("variant", ["lstm", "transformer", "dual"])
+def test_packed_rows_of_several_episodes_reproduce_the_producer(variant):
+    c = PolicyConfig(variant=variant)
+    chunks = []
+    prod = StreamProducer(parity_model(c, 0), 0, 7, 3, chunks.append, n_envs=2, seed=5,
+                          env_config=ToyCorridorConfig(t_max=60))
+    prod.run(2 * 100)
+    m1 = parity_model(c, 1)
+    prod.set_policy(copy.deepcopy(m1), 1)
+    prod.run(2 * 300)
+    sb = SegmentBuilder(c.obs_dim, context_length(m1))
+    for ch in chunks:
+        sb.add(ch, ch.policy_version == 1)
+    segments = sb.take(1)
+    packed = build_batch(segments, m1, None, PPOConfig(pack_sequences=True))
+    loose = build_batch(segments, m1, None, PPOConfig(pack_sequences=False))
+    assert int(packed.valid.sum()) == int(loose.valid.sum()) == sum(ch.n for ch in chunks if ch.policy_version == 1)
+    assert packed.n_sequences < loose.n_sequences
+    assert bool(packed.starts[:, 1:].any())  # episodes begin inside rows
+    assert sorted(packed.advantages[packed.train].tolist()) == pytest.approx(
+        sorted(loose.advantages[loose.train].tolist()))
+    max_lp, max_v, _, _ = PPOUpdater(m1, PPOConfig()).check(packed, version=1)
+    assert max_lp < 1e-4 and max_v < 1e-4

@@ -10,7 +10,6 @@ import time
 
 import pytest
 
-from ppo_trainer import lcm_codec as codec
 from ppo_trainer.trainer import Trainer, TrainerConfig
 
 URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"

@@ -21,6 +21,7 @@ from torch import Tensor
 from ppo_trainer.gae import gae
 from ppo_trainer.model import PolicyNet, TransformerContext, entropy, log_prob
 from ppo_trainer.reward_scale import RewardScaler
+from ppo_trainer.lcm_codec import Chunk
 from ppo_trainer.segments import Segment
 
 
@@ -39,8 +40,18 @@ class PPOConfig:
     adam_eps: float = 1e-5
     norm_adv: bool = True
     clip_vloss: bool = False
+    # Transformer context of each sequence: "minibatch" recomputes it before every gradient
+    # step with the current weights; "update" computes it once with the update-start weights
+    # and reuses it for all epochs (stale after the first step, like stored LSTM states).
+    context_refresh: str = "minibatch"
+    # Fill rows with several episode-initial pieces (see _pack) instead of one piece per row.
+    pack_sequences: bool = True
     # Sequences per no-grad forward in the log-prob check.
     check_batch: int = 16
+
+    def __post_init__(self) -> None:
+        if self.context_refresh not in ("minibatch", "update"):
+            raise ValueError(f"context_refresh must be 'minibatch' or 'update', got {self.context_refresh!r}")
 
 
 @dataclass
@@ -62,7 +73,7 @@ class SequenceBatch:
     ctx_obs: Optional[Tensor]  # (S, C, obs_dim), C = n_layers * (W - 1)
     ctx_starts: Optional[Tensor]  # (S, C) bool
     ctx_steps: Optional[Tensor]  # (S, C) long
-    version: Tensor  # (S,) long: policy version that produced the row
+    version: Tensor  # (S, L) long: policy version that produced the step (-1: padding)
 
     @property
     def n_sequences(self) -> int:
@@ -114,12 +125,61 @@ def _split_chunks(seg: Segment, seq_len: int) -> List[Tuple[int, int]]:
     return groups
 
 
+@dataclass
+class _Piece:
+    """Up to seq_len consecutive steps of one segment, starting at a chunk boundary."""
+    seg: Segment
+    chunks: List[Chunk]
+    offset: int  # steps of the segment before this piece
+    n: int
+    n_train: int  # trainable steps of the whole segment
+    adv: np.ndarray
+    ret: np.ndarray
+    all_obs: np.ndarray  # segment context + observations
+
+    @property
+    def starts_memory(self) -> bool:
+        """Needs neither a stored LSTM state nor context: may follow another piece in a row."""
+        return self.chunks[0].first_step == self.chunks[0].memory_start
+
+
+def _pack(pieces: List[_Piece], seq_len: int, pack: bool) -> List[List[_Piece]]:
+    """Rows of at most seq_len steps. With pack, first-fit decreasing: a piece that starts a
+    memory (an episode's first step) may follow others in a row, since the model resets its
+    LSTM state and attention there; a piece that continues a memory must open its row."""
+    if not pack:
+        return [[p] for p in pieces]
+    rows: List[List[_Piece]] = []
+    room: List[int] = []
+    for p in sorted(pieces, key=lambda p: (not p.starts_memory, -p.n)):
+        if p.starts_memory:
+            for i, free in enumerate(room):
+                if free >= p.n:
+                    rows[i].append(p)
+                    room[i] -= p.n
+                    break
+            else:
+                rows.append([p])
+                room.append(seq_len - p.n)
+        else:
+            # fresh-start pieces were placed first; this one goes to the front of a row with room
+            for i, free in enumerate(room):
+                if free >= p.n and rows[i][0].starts_memory:
+                    rows[i].insert(0, p)
+                    room[i] -= p.n
+                    break
+            else:
+                rows.append([p])
+                room.append(seq_len - p.n)
+    return rows
+
+
 def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[RewardScaler],
                 cfg: PPOConfig) -> SequenceBatch:
     mc = model.config
     L = cfg.seq_len
     C = context_length(model)
-    rows = []
+    pieces: List[_Piece] = []
     for seg in segments:
         if seg.trainable_steps <= 0:
             continue
@@ -134,12 +194,13 @@ def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[Rewa
         adv[:n_train], ret[:n_train] = gae(rewards[:n_train], values[:n_train], bootstrap,
                                            seg.terminated, cfg.gamma, cfg.gae_lambda)
         all_obs = np.concatenate([seg.context_obs, seg.concat("obs")], axis=0)
-        offset = 0  # steps of the segment before the current group
+        offset = 0
         for a, b in _split_chunks(seg, L):
             chunks = seg.chunks[a:b]
             n = sum(c.n for c in chunks)
-            rows.append((seg, chunks, offset, n, n_train, adv, ret, all_obs))
+            pieces.append(_Piece(seg, chunks, offset, n, n_train, adv, ret, all_obs))
             offset += n
+    rows = _pack(pieces, L, cfg.pack_sequences)
     S = len(rows)
     D = mc.obs_dim
     obs = np.zeros((S, L, D), np.float32)
@@ -152,40 +213,42 @@ def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[Rewa
     train = np.zeros((S, L), bool)
     starts = np.zeros((S, L), bool)
     steps = np.zeros((S, L), np.int64)
-    version = np.zeros(S, np.int64)
+    version = np.full((S, L), -1, np.int64)
     h0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
     c0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
     ctx_obs = np.zeros((S, C, D), np.float32) if C else None
     ctx_starts = np.zeros((S, C), bool) if C else None
     ctx_steps = np.zeros((S, C), np.int64) if C else None
-    for i, (seg, chunks, offset, n, n_train, adv, ret, all_obs) in enumerate(rows):
+    for i, row in enumerate(rows):
         t = 0
-        for c in chunks:
-            sl = slice(t, t + c.n)
-            obs[i, sl] = c.obs
-            u[i, sl] = c.u
-            old_lp[i, sl] = c.log_prob
-            old_v[i, sl] = c.value
-            idx = np.arange(c.first_step, c.end_step)
-            starts[i, sl] = idx == c.memory_start
-            steps[i, sl] = idx - c.memory_start
-            t += c.n
-        valid[i, :n] = True
-        train[i, :n] = np.arange(offset, offset + n) < n_train
-        advs[i, :n] = adv[offset:offset + n]
-        rets[i, :n] = ret[offset:offset + n]
-        first = chunks[0]
-        version[i] = first.policy_version
-        if h0 is not None and first.lstm_h is not None:
-            h0[i], c0[i] = first.lstm_h, first.lstm_c
-        if C and first.first_step > first.memory_start:
-            need_from = max(first.memory_start, first.first_step - C)
-            k = first.first_step - need_from
-            lo = need_from - seg.context_start
-            ctx_obs[i, C - k:] = all_obs[lo:lo + k]
-            ctx_idx = np.arange(need_from, first.first_step)
-            ctx_steps[i, C - k:] = ctx_idx - first.memory_start
-            ctx_starts[i, C - k:] = ctx_idx == first.memory_start
+        for p in row:
+            for c in p.chunks:
+                sl = slice(t, t + c.n)
+                obs[i, sl] = c.obs
+                u[i, sl] = c.u
+                old_lp[i, sl] = c.log_prob
+                old_v[i, sl] = c.value
+                idx = np.arange(c.first_step, c.end_step)
+                starts[i, sl] = idx == c.memory_start
+                steps[i, sl] = idx - c.memory_start
+                version[i, sl] = c.policy_version
+                t += c.n
+            sl = slice(t - p.n, t)
+            valid[i, sl] = True
+            train[i, sl] = np.arange(p.offset, p.offset + p.n) < p.n_train
+            advs[i, sl] = p.adv[p.offset:p.offset + p.n]
+            rets[i, sl] = p.ret[p.offset:p.offset + p.n]
+        head = row[0].chunks[0]
+        if h0 is not None and head.lstm_h is not None and not row[0].starts_memory:
+            h0[i], c0[i] = head.lstm_h, head.lstm_c
+        if C and not row[0].starts_memory:
+            need_from = max(head.memory_start, head.first_step - C)
+            k = head.first_step - need_from
+            lo = need_from - row[0].seg.context_start
+            ctx_obs[i, C - k:] = row[0].all_obs[lo:lo + k]
+            ctx_idx = np.arange(need_from, head.first_step)
+            ctx_steps[i, C - k:] = ctx_idx - head.memory_start
+            ctx_starts[i, C - k:] = ctx_idx == head.memory_start
     as_t = torch.from_numpy
     return SequenceBatch(
         obs=as_t(obs), u=as_t(u), old_log_prob=as_t(old_lp), old_value=as_t(old_v),
@@ -197,11 +260,19 @@ def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[Rewa
         ctx_steps=None if ctx_steps is None else as_t(ctx_steps), version=as_t(version))
 
 
-def forward(model: PolicyNet, b: SequenceBatch):
-    """The model on a (sub)batch with its stored LSTM state and recomputed context."""
-    context: Optional[TransformerContext] = None
-    if b.ctx_obs is not None:
-        context = model.encode_context(b.ctx_obs, b.ctx_starts, b.ctx_steps)
+def encode_contexts(model: PolicyNet, b: SequenceBatch) -> Optional[TransformerContext]:
+    """The rows' Transformer context (layer inputs at the W-1 steps before each row) under the
+    model's current weights, without gradient; None without a Transformer."""
+    if b.ctx_obs is None:
+        return None
+    return model.encode_context(b.ctx_obs, b.ctx_starts, b.ctx_steps)
+
+
+def forward(model: PolicyNet, b: SequenceBatch, context: Optional[TransformerContext] = None):
+    """The model on a (sub)batch with its stored LSTM state and the given context (computed
+    now with the current weights if None)."""
+    if context is None:
+        context = encode_contexts(model, b)
     state = (b.h0, b.c0) if b.h0 is not None else None
     return model(b.obs, b.starts, b.steps, state, context)
 
@@ -262,24 +333,34 @@ class PPOUpdater:
         self.generator = torch.Generator().manual_seed(seed)
 
     @torch.no_grad()
-    def check(self, batch: SequenceBatch, version: Optional[int] = None) -> Tuple[float, float, float]:
-        """(max |log_prob_trainer - log_prob_producer|, max |value diff|, gate mean) over every
-        valid step of the rows produced by `version` (all rows if None), with the weights as
-        they are: call before any gradient step. The gate mean covers all rows."""
+    def check(self, batch: SequenceBatch, version: Optional[int] = None,
+              keep_context: bool = False) -> Tuple[float, float, float, Optional[TransformerContext]]:
+        """(max |log_prob_trainer - log_prob_producer|, max |value diff|, gate mean, context)
+        over every valid step of the rows produced by `version` (all rows if None), with the
+        weights as they are: call before any gradient step. The gate mean covers all rows;
+        with keep_context the rows' contexts come back (for context_refresh "update")."""
         max_lp = max_v = 0.0
         gate_sum, gate_n = 0.0, 0
+        contexts = []
         for lo in range(0, batch.n_sequences, self.cfg.check_batch):
             b = batch.rows(torch.arange(lo, min(lo + self.cfg.check_batch, batch.n_sequences)))
-            out = forward(self.model, b)
+            ctx = encode_contexts(self.model, b)
+            if keep_context and ctx is not None:
+                contexts.append(ctx)
+            out = forward(self.model, b, ctx)
             lp = log_prob(out.mean, out.log_std, b.u)
-            mine = b.valid if version is None else b.valid & (b.version == version)[:, None]
+            mine = b.valid if version is None else b.valid & (b.version == version)
             if bool(mine.any()):
                 max_lp = max(max_lp, float((lp - b.old_log_prob).abs()[mine].max()))
                 max_v = max(max_v, float((out.value - b.old_value).abs()[mine].max()))
             if out.gate_mean is not None:
                 gate_sum += float(out.gate_mean[b.valid].sum())
                 gate_n += int(b.valid.sum())
-        return max_lp, max_v, gate_sum / gate_n if gate_n else float("nan")
+        context = None
+        if contexts:
+            context = TransformerContext(layer_inputs=torch.cat([c.layer_inputs for c in contexts], dim=1),
+                                         starts=torch.cat([c.starts for c in contexts], dim=0))
+        return max_lp, max_v, gate_sum / gate_n if gate_n else float("nan"), context
 
     def update(self, batch: SequenceBatch, version: Optional[int] = None) -> UpdateStats:
         """One PPO update; `version` is the weights' policy version for the log-prob check."""
@@ -287,7 +368,8 @@ class PPOUpdater:
         st = UpdateStats(sequences=batch.n_sequences, steps=int(batch.valid.sum()),
                          train_steps=int(batch.train.sum()))
         self.model.train()
-        st.max_log_prob_diff, st.max_value_diff, st.gate_mean = self.check(batch, version)
+        cached = cfg.context_refresh == "update"
+        st.max_log_prob_diff, st.max_value_diff, st.gate_mean, context = self.check(batch, version, cached)
         tr = batch.train
         st.explained_variance = explained_variance(batch.old_value[tr].numpy(), batch.returns[tr].numpy())
         sums: Dict[str, float] = {"pg": 0.0, "v": 0.0, "ent": 0.0, "kl": 0.0, "clip": 0.0, "gn": 0.0}
@@ -298,7 +380,11 @@ class PPOUpdater:
                 b = batch.rows(perm[lo:lo + cfg.seqs_per_minibatch])
                 if not bool(b.train.any()):
                     continue
-                out = forward(self.model, b)
+                idx = perm[lo:lo + cfg.seqs_per_minibatch]
+                ctx = None
+                if context is not None:
+                    ctx = TransformerContext(layer_inputs=context.layer_inputs[:, idx], starts=context.starts[idx])
+                out = forward(self.model, b, ctx)
                 new_lp = log_prob(out.mean, out.log_std, b.u)
                 terms = ppo_loss(new_lp, b.old_log_prob, b.advantages, out.value, b.old_value,
                                  b.returns, out.log_std, b.train, cfg)

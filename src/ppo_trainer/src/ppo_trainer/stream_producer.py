@@ -27,7 +27,7 @@ import torch
 
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.lcm_codec import Announce, Chunk
-from ppo_trainer.model import PolicyNet, StreamState, log_prob
+from ppo_trainer.model import PolicyNet, log_prob
 
 OBS_DIM = 369
 

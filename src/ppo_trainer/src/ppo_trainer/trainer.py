@@ -287,7 +287,7 @@ class Trainer:
         stats = self.updater.update(batch, self.version)
         if self.cfg.obs_norm:
             self._update_obs_norm(batch.obs[batch.valid].numpy())
-        lag = max((self.version - int(v) for v in batch.version), default=0)
+        lag = int(self.version - batch.version[batch.valid].min()) if bool(batch.valid.any()) else 0
         self.version += 1
         self.training_step += stats.steps
         self.update_index += 1

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace uav_sim {
@@ -111,6 +112,33 @@ TEST(Contact, HeadOnImpactAtFullSpeedKeepsTheStateFiniteAndOutsideTheObstacle) {
   }
   EXPECT_TRUE(last.crashed);
   EXPECT_LT(max_x, 5.5 - 0.3 + 0.05);  // penetration of the soft contact stays a few cm
+}
+
+TEST(Contact, AMovingObstacleHittingAHoveringVehicleIsACollisionThatPushesIt) {
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(10.0, 0.0, 1.5));
+  MovingObstacle mover;
+  mover.x_m = 10.0;
+  mover.y_min_m = -1.3;
+  mover.y_max_m = 1.3;
+  ep.layout.movers = {mover};
+  SimConfig config;
+  config.world.moving_obstacle_speed_mps = 1.0;
+  Simulator sim(config);
+  sim.reset(ep, 37);
+  int events = 0, first_contact = -1;
+  double max_speed = 0.0;
+  for (int k = 0; k < 120; ++k) {  // a full sweep takes at most 5.2 s at 1 m/s
+    sim.setSetpoint(Setpoint{});
+    const StepInfo& info = sim.step();
+    events += info.collided;
+    if (info.in_contact && first_contact < 0) first_contact = k;
+    if (first_contact >= 0) max_speed = std::max(max_speed, worldVelocity(sim.state()).norm());
+    if (info.done() || (first_contact >= 0 && k > first_contact + 5)) break;
+  }
+  ASSERT_GE(first_contact, 0);
+  EXPECT_GE(events, 1);
+  EXPECT_GT(max_speed, 0.3);  // the kinematic mover's velocity reached the vehicle
+  EXPECT_TRUE(sim.state().position_m.allFinite());
 }
 
 }  // namespace

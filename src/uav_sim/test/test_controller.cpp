@@ -2,6 +2,8 @@
 // setpoint limits, setpoint loss and bad setpoints.
 #include "test_util.hpp"
 
+#include "uav_sim/controller.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -136,6 +138,69 @@ TEST(Controller, RejectedSetpointsDoNotRefreshTheTimeout) {
     sim.step();
   }
   EXPECT_TRUE(sim.holdingPosition());
+}
+
+}  // namespace
+}  // namespace uav_sim
+
+namespace uav_sim {
+namespace {
+
+ControlInput hoverInput(const Eigen::Matrix3d& rotation = Eigen::Matrix3d::Identity()) {
+  return ControlInput{Eigen::Vector3d(0.0, 0.0, 1.5), Eigen::Vector3d::Zero(), rotation, Eigen::Vector3d::Zero()};
+}
+
+TEST(ControllerUnit, ThrustTiltIsLimitedTo45DegreesWithVerticalPriority) {
+  const SimConfig config;
+  Controller controller(config.controller, config.vehicle);
+  controller.reset(0.0);
+  ControlTarget target;
+  target.velocity_world_mps = Eigen::Vector3d(12.0, 5.0, 0.0);  // a huge error: saturates the tilt
+  controller.update(target, hoverInput(), 1.0 / 400.0);
+  const Eigen::Vector3d a = controller.accelerationSetpoint_mps2();
+  const double tilt = std::atan2(a.head<2>().norm(), a.z() + kGravity_mps2);
+  EXPECT_NEAR(tilt, M_PI / 4, 1e-9);
+  EXPECT_NEAR(a.z(), 0.0, 1e-9);  // level flight kept: vertical first
+  EXPECT_NEAR(a.y() / a.x(), 5.0 / 12.0, 1e-9);  // direction of the error kept
+}
+
+TEST(ControllerUnit, BodyRateSetpointsStayWithinPx4Limits) {
+  const SimConfig config;
+  Controller controller(config.controller, config.vehicle);
+  controller.reset(0.0);
+  const Eigen::Matrix3d rolled = rpy(M_PI / 2, 0.0, 0.0).toRotationMatrix();  // 90 deg off level
+  controller.update(ControlTarget{}, hoverInput(rolled), 1.0 / 400.0);
+  const Eigen::Vector3d w = controller.rateSetpoint_radps();
+  EXPECT_NEAR(w.x(), -config.controller.gains.rate_roll_pitch_max_radps, 1e-12);  // rolls back, saturated
+  EXPECT_LE(std::abs(w.y()), config.controller.gains.rate_roll_pitch_max_radps);
+  EXPECT_LE(std::abs(w.z()), config.controller.gains.rate_yaw_max_radps);
+}
+
+TEST(ControllerUnit, RotorAllocationRoundTripsAndFollowsTheXFrame) {
+  const VehicleParams vehicle;
+  const RotorAllocation allocation(vehicle);
+  const Eigen::Vector4d wrench(15.0, 0.2, -0.1, 0.05);
+  EXPECT_LT((allocation.wrench(allocation.rotorThrusts_N(wrench)) - wrench).norm(), 1e-12);
+  const Eigen::Vector4d hover = allocation.rotorThrusts_N(Eigen::Vector4d(16.0, 0.0, 0.0, 0.0));
+  EXPECT_LT((hover - Eigen::Vector4d::Constant(4.0)).norm(), 1e-12);
+  // +roll torque (about +x, left side up): the left rotors (1 rear-left, 2 front-left) push more.
+  const Eigen::Vector4d roll = allocation.rotorThrusts_N(Eigen::Vector4d(16.0, 0.1, 0.0, 0.0)) - hover;
+  EXPECT_GT(roll[1], 0.0);
+  EXPECT_GT(roll[2], 0.0);
+  EXPECT_LT(roll[0], 0.0);
+  EXPECT_LT(roll[3], 0.0);
+  // +pitch torque (nose down in FLU): the rear rotors (1, 3) push more.
+  const Eigen::Vector4d pitch = allocation.rotorThrusts_N(Eigen::Vector4d(16.0, 0.0, 0.1, 0.0)) - hover;
+  EXPECT_GT(pitch[1], 0.0);
+  EXPECT_GT(pitch[3], 0.0);
+  EXPECT_LT(pitch[0], 0.0);
+  EXPECT_LT(pitch[2], 0.0);
+  // +yaw torque: the +z-reaction rotors (0, 1) push more.
+  const Eigen::Vector4d yaw = allocation.rotorThrusts_N(Eigen::Vector4d(16.0, 0.0, 0.0, 0.01)) - hover;
+  EXPECT_GT(yaw[0], 0.0);
+  EXPECT_GT(yaw[1], 0.0);
+  EXPECT_LT(yaw[2], 0.0);
+  EXPECT_LT(yaw[3], 0.0);
 }
 
 }  // namespace

@@ -116,6 +116,35 @@ TEST(Lidar, ScanOfATiltedVehicleTiltsWithIt) {
   EXPECT_TRUE(std::isinf(range(sim, M_PI)));  // the rear beam climbs, sees nothing
 }
 
+TEST(Lidar, NoiseIsZeroMeanGaussianWithTheConfiguredSd) {
+  LidarParams params;
+  params.noise_sd_m = 0.05;
+  Lidar lidar(params);
+  BeamRanges truth;
+  truth.fill(2.0);
+  std::mt19937_64 rng(7);
+  LidarScan scan;
+  double sum = 0.0, sum2 = 0.0;
+  int n = 0, beyond_2sd = 0, beyond_3sd = 0;
+  for (int k = 0; k < 400; ++k) {  // 144,000 draws
+    lidar.finishScan(truth, rng, 0.0, scan);
+    for (const float r : scan.ranges_m) {
+      const double z = (r - 2.0) / params.noise_sd_m;
+      sum += z;
+      sum2 += z * z;
+      beyond_2sd += std::abs(z) > 2.0;
+      beyond_3sd += std::abs(z) > 3.0;
+      ++n;
+    }
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  EXPECT_NEAR(mean, 0.0, 0.01);
+  EXPECT_NEAR(var, 1.0, 0.015);
+  EXPECT_NEAR(static_cast<double>(beyond_2sd) / n, 0.0455, 0.003);   // normal tails, not uniform ones
+  EXPECT_NEAR(static_cast<double>(beyond_3sd) / n, 0.0027, 0.0006);
+  EXPECT_EQ(scan.stamp_s, 0.0);
+}
+
 TEST(Lidar, AnalyticCasterAgreesWithOdeRaysBeamByBeam) {
   const SimConfig config;
   Lidar lidar(config.lidar);

@@ -58,7 +58,6 @@ class Quadrotor {
   const Eigen::Vector4d& rotorSpeeds_radps() const { return rotor_speeds_radps_; }
   double totalThrust_N() const;
   double hoverRotorSpeed_radps() const;
-  const RotorAllocation& allocation() const { return allocation_; }
   // Overwrites pose and velocities (tooling and tests); rotors keep their speeds.
   void setState(const VehicleState& state);
 

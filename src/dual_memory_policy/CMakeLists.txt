@@ -53,25 +53,66 @@ install(TARGETS dual_memory_policy_core policy_replay
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
-# ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
-add_library(dual_memory_policy_ros
-  src/node/node_logic.cpp
-  src/node/policy_params.cpp
-  src/node/policy_ros.cpp)
-target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
-target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core ${catkin_LIBRARIES})
-add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS})
+# ---- reference weight files for the tests and the benchmark ---------------------------------------
+# One per variant/fusion, from the torch exporter (random parity init), made by every build.
+set(DMP_TEST_DATA ${CMAKE_CURRENT_BINARY_DIR}/test_data)
+set(DMP_TRAINER_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../ppo_trainer/src)
+set(DMP_TRAINER_PY
+  ${DMP_TRAINER_SRC}/ppo_trainer/export.py
+  ${DMP_TRAINER_SRC}/ppo_trainer/model.py
+  ${DMP_TRAINER_SRC}/ppo_trainer/weights.py)
+set(DMP_TEST_FILES)
+foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
+  if(model MATCHES "^dual_(.*)$")
+    set(args --variant dual --fusion ${CMAKE_MATCH_1})
+  else()
+    set(args --variant ${model})
+  endif()
+  set(out ${DMP_TEST_DATA}/${model}.uavw)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
+            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 7 --out ${out}
+    DEPENDS ${DMP_TRAINER_PY}
+    COMMENT "exporting reference weights ${model}.uavw with ppo_trainer.export")
+  list(APPEND DMP_TEST_FILES ${out})
+endforeach()
+# log N(u; mean, sigma) cases computed by torch.distributions.Normal
+set(DMP_LOGPROB_CASES ${DMP_TEST_DATA}/torch_logprob_cases.txt)
+add_custom_command(OUTPUT ${DMP_LOGPROB_CASES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
+  COMMAND ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_logprob_cases.py ${DMP_LOGPROB_CASES}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_logprob_cases.py
+  COMMENT "computing log-prob cases with torch")
+add_custom_target(dual_memory_policy_test_data ALL DEPENDS ${DMP_TEST_FILES} ${DMP_LOGPROB_CASES})
 
-add_executable(policy_node src/node/policy_node.cpp)
-target_link_libraries(policy_node dual_memory_policy_ros)
-install(TARGETS policy_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# Per-step latency per variant and the per-env cost of 16 streams; `make bench` runs it.
+add_executable(bench_policy bench/bench_policy.cpp)
+target_link_libraries(bench_policy dual_memory_policy_core)
+target_compile_definitions(bench_policy PRIVATE DMP_WEIGHTS_DIR="${DMP_TEST_DATA}")
+add_dependencies(bench_policy dual_memory_policy_test_data)
 
+# ---- tests of the core (gtest, no ROS) ------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  # node_logic has no ROS headers; this gtest needs no master.
-  catkin_add_gtest(test_node_logic test/test_node_logic.cpp src/node/node_logic.cpp)
-  target_include_directories(test_node_logic PRIVATE src/node)
-  target_link_libraries(test_node_logic dual_memory_policy_core gtest_main)
-  # The cross-package rostests of policy_node live in the repository's top-level test/
-  # (scripts/run_tests.sh runs them with `rostest <file>`).
+  foreach(t test_policy_parity test_weight_file_errors test_sampler test_observation
+            test_policy_swap)
+    catkin_add_gtest(${t} test/${t}.cpp)
+    target_link_libraries(${t} dual_memory_policy_core gtest_main)
+    target_compile_definitions(${t} PRIVATE DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
+    add_dependencies(${t} dual_memory_policy_test_data)
+  endforeach()
+  target_link_libraries(test_weight_file_errors nlohmann_json::nlohmann_json)
+
+  # The allocation test compiles the core's sources itself, with Eigen's runtime malloc guard
+  # armed (EIGEN_RUNTIME_NO_MALLOC, asserts kept on), and counts every malloc of the process.
+  catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp
+    src/core/model_config.cpp src/core/weight_file.cpp src/core/policy.cpp)
+  target_include_directories(test_policy_allocation PRIVATE include)
+  target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})
+  target_link_libraries(test_policy_allocation OpenSSL::Crypto nlohmann_json::nlohmann_json gtest_main)
+  target_compile_options(test_policy_allocation PRIVATE ${DMP_KERNEL_OPTIONS} -UNDEBUG)
+  target_compile_definitions(test_policy_allocation PRIVATE ${DMP_KERNEL_DEFINITIONS}
+    EIGEN_RUNTIME_NO_MALLOC DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
+  add_dependencies(test_policy_allocation dual_memory_policy_test_data)
 endif()
+

@@ -8,9 +8,8 @@
 //   [366, 369)  (goal - position) rotated into base_stabilized / 30 m
 #pragma once
 
-#include <Eigen/Geometry>
-
 #include <array>
+#include <cmath>
 
 #include "dual_memory_policy/model_config.hpp"
 
@@ -32,10 +31,20 @@ struct ScanView {
   double range_max_m = 5.0;
 };
 
+// Plain structs, not Eigen fixed-size types: the core is built with AVX2, where an
+// Eigen::Quaterniond is 32-byte aligned, and its callers need not be; plain doubles have one
+// layout everywhere.
+struct Quaternion {  // Hamilton, (w, x, y, z); need not be normalised
+  double w = 1.0, x = 0.0, y = 0.0, z = 0.0;
+};
+struct Vector3 {
+  double x = 0.0, y = 0.0, z = 0.0;
+};
+
 struct VehicleView {
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // base_link in odom
-  Eigen::Vector3d linear_velocity_body_mps = Eigen::Vector3d::Zero(); // in base_link
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();               // in odom
+  Quaternion orientation;            // base_link in odom
+  Vector3 linear_velocity_body_mps;  // in base_link
+  Vector3 position_m;                // in odom
 };
 
 // Resamples a scan into the 360 bins by beam angle (nearest bin, minimum range per bin; empty
@@ -43,11 +52,10 @@ struct VehicleView {
 // -Inf or < range_min -> -Inf (too close), else its range. The 360-beam layout maps 1:1.
 void resampleScan(const ScanView& scan, std::array<float, kLidarBins>& bins_m) noexcept;
 
-// Rotation odom -> base_stabilized is the inverse of the yaw-only part of `orientation`.
-double yawOf(const Eigen::Quaterniond& orientation) noexcept;
+// Heading of base_link's x axis in odom: base_stabilized is odom rotated by this yaw.
+double yawOf(const Quaternion& orientation) noexcept;
 
-void buildObservation(const ScanView& scan, const VehicleView& vehicle,
-                      const Eigen::Vector3d& goal_odom_m,
+void buildObservation(const ScanView& scan, const VehicleView& vehicle, const Vector3& goal_odom_m,
                       const std::array<float, kActDim>& action_limits,
                       Observation& obs) noexcept;
 

@@ -1,5 +1,7 @@
 #include "dual_memory_policy/observation.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,7 +12,11 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-float classifyBeam(float r, double range_min_m, double range_max_m) noexcept {
+Eigen::Quaterniond toEigen(const Quaternion& q) { return Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized(); }
+Eigen::Vector3d toEigen(const Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
+
+// Compared in float: LaserScan carries range_min/max as float32, so 0.06f is not "under" 0.06.
+float classifyBeam(float r, float range_min_m, float range_max_m) noexcept {
   if (std::isnan(r) || r > range_max_m) return kInf;  // +Inf included
   if (r < range_min_m) return -kInf;                  // -Inf included
   return r;
@@ -27,18 +33,18 @@ void resampleScan(const ScanView& scan, std::array<float, kLidarBins>& bins_m) n
     const double k = std::nearbyint((angle + M_PI) / bin_width);
     int bin = static_cast<int>(std::fmod(k, static_cast<double>(kLidarBins)));
     if (bin < 0) bin += kLidarBins;
-    const float r = classifyBeam(scan.ranges_m[i], scan.range_min_m, scan.range_max_m);
+    const float r = classifyBeam(scan.ranges_m[i], static_cast<float>(scan.range_min_m),
+                                 static_cast<float>(scan.range_max_m));
     bins_m[bin] = std::min(bins_m[bin], r);
   }
 }
 
-double yawOf(const Eigen::Quaterniond& orientation) noexcept {
-  const Eigen::Matrix3d r = orientation.toRotationMatrix();
+double yawOf(const Quaternion& orientation) noexcept {
+  const Eigen::Matrix3d r = toEigen(orientation).toRotationMatrix();
   return std::atan2(r(1, 0), r(0, 0));
 }
 
-void buildObservation(const ScanView& scan, const VehicleView& vehicle,
-                      const Eigen::Vector3d& goal_odom_m,
+void buildObservation(const ScanView& scan, const VehicleView& vehicle, const Vector3& goal_odom_m,
                       const std::array<float, kActDim>& action_limits,
                       Observation& obs) noexcept {
   std::array<float, kLidarBins> bins;
@@ -48,15 +54,16 @@ void buildObservation(const ScanView& scan, const VehicleView& vehicle,
     obs[i] = static_cast<float>(std::clamp(bins[i] / kLidarScaleM, 0.0, 1.0));
   }
 
-  const Eigen::Quaterniond q = vehicle.orientation.normalized();
-  const Eigen::Matrix3d world_from_body = q.toRotationMatrix();
-  const Eigen::AngleAxisd yaw(yawOf(q), Eigen::Vector3d::UnitZ());
-  const Eigen::Matrix3d stab_from_world = yaw.toRotationMatrix().transpose();
+  const Eigen::Matrix3d world_from_body = toEigen(vehicle.orientation).toRotationMatrix();
+  const double yaw = std::atan2(world_from_body(1, 0), world_from_body(0, 0));
+  const Eigen::Matrix3d stab_from_world =
+      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
 
   const Eigen::Vector3d v_stab =
-      stab_from_world * (world_from_body * vehicle.linear_velocity_body_mps);
+      stab_from_world * (world_from_body * toEigen(vehicle.linear_velocity_body_mps));
   const Eigen::Vector3d gravity_body = world_from_body.transpose() * Eigen::Vector3d(0, 0, -1);
-  const Eigen::Vector3d goal_stab = stab_from_world * (goal_odom_m - vehicle.position_m);
+  const Eigen::Vector3d goal_stab =
+      stab_from_world * (toEigen(goal_odom_m) - toEigen(vehicle.position_m));
   for (int i = 0; i < 3; ++i) {
     obs[kLidarBins + i] = static_cast<float>(v_stab[i] / action_limits[i]);
     obs[kLidarBins + 3 + i] = static_cast<float>(gravity_body[i]);

@@ -543,8 +543,9 @@ void WeightFile::checkReferenceReplay() {
         std::ostringstream msg;
         msg.precision(9);
         msg << "reference replay diverged at row " << r << ", column " << col << " ("
-            << outputColumnName(col) << "): C++ " << a << " vs file " << e << " (|diff| " << diff
-            << " > tolerance " << tol << ")";
+            << outputColumnName(col) << "): C++ " << a << " vs file " << e << " (|diff| " << diff;
+        msg.precision(6);
+        msg << " > tolerance " << tol << ")";
         fail(msg.str());
       }
       max_diff = std::max(max_diff, diff);

@@ -29,10 +29,8 @@ dmp::Quaternion ypr(double yaw, double pitch, double roll) {
   const Eigen::Quaterniond q(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
                              Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
                              Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()));
-  return {q.w(), q.x(), q.y(), q.z()};
+  return q;  // converts in this translation unit
 }
-
-dmp::Vector3 plain(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const Eigen::Vector3d& g,
                 const Eigen::Vector3d& goal) {
@@ -159,8 +157,8 @@ TEST(Observation, test_yawed_and_rolled_vehicle_keeps_goal_frame_yaw_only) {
   vehicle.position_m = {10.0, -2.0, 1.0};
   vehicle.linear_velocity_body_mps = {0.0, 1.0, 0.0};
   const Eigen::Vector3d goal_in_stab(6.0, 3.0, 1.5);
-  const dmp::Vector3 goal = plain(Eigen::Vector3d(10.0, -2.0, 1.0) +
-                                  Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * goal_in_stab);
+  const Eigen::Vector3d goal =
+      Eigen::Vector3d(10.0, -2.0, 1.0) + Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * goal_in_stab;
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
   dmp::buildObservation(standardScan(ranges), vehicle, goal, kLimits, obs);

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cmath>
+#include <utility>
 
 #include "dual_memory_policy/model_config.hpp"
 
@@ -34,11 +35,22 @@ struct ScanView {
 // Plain structs, not Eigen fixed-size types: the core is built with AVX2, where an
 // Eigen::Quaterniond is 32-byte aligned, and its callers need not be; plain doubles have one
 // layout everywhere.
+// The templated constructors take an Eigen::Quaterniond / Eigen::Vector3d (or anything with
+// w(), x(), ...) and run inline in the caller, i.e. with the caller's own layout of that type.
 struct Quaternion {  // Hamilton, (w, x, y, z); need not be normalised
   double w = 1.0, x = 0.0, y = 0.0, z = 0.0;
+  Quaternion() = default;
+  Quaternion(double w_in, double x_in, double y_in, double z_in)
+      : w(w_in), x(x_in), y(y_in), z(z_in) {}
+  template <typename Q, typename = decltype(std::declval<const Q&>().w())>
+  Quaternion(const Q& q) : w(q.w()), x(q.x()), y(q.y()), z(q.z()) {}  // NOLINT: implicit
 };
 struct Vector3 {
   double x = 0.0, y = 0.0, z = 0.0;
+  Vector3() = default;
+  Vector3(double x_in, double y_in, double z_in) : x(x_in), y(y_in), z(z_in) {}
+  template <typename V, typename = decltype(std::declval<const V&>().z())>
+  Vector3(const V& v) : x(v.x()), y(v.y()), z(v.z()) {}  // NOLINT: implicit
 };
 
 struct VehicleView {

@@ -16,7 +16,7 @@ APT_PACKAGES=(
   libdiagnostic-msgs-dev python3-diagnostic-msgs
   python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-std-srvs
   python3-rosbag python3-rostopic python3-rosnode python3-rosservice
-  libgtest-dev liblcm-dev liblcm-bin libode-dev libeigen3-dev libssl-dev nlohmann-json3-dev libxtensor-dev
+  libgtest-dev liblcm-dev liblcm-bin libode-dev libeigen3-dev libssl-dev nlohmann-json3-dev libxtensor-dev libyaml-dev
   python3-torch python3-numpy python3-scipy python3-matplotlib python3-tqdm python3-pytest
   python3-venv libopenblas0-pthread iproute2
 )

@@ -1,0 +1,278 @@
+#include "params.hpp"
+
+#include <yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "uav_sim/simulator.hpp"
+
+namespace rollout_worker {
+namespace {
+
+[[noreturn]] void bad(const std::string& name, const std::string& value, const std::string& what) {
+  throw std::invalid_argument("parameter " + name + " = '" + value + "': " + what);
+}
+
+double toDouble(const std::string& name, const std::string& v) {
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(v, &used);
+    if (used != v.size() || !std::isfinite(x)) bad(name, v, "not a finite number");
+    return x;
+  } catch (const std::logic_error&) {
+    bad(name, v, "not a number");
+  }
+}
+
+int64_t toInt(const std::string& name, const std::string& v) {
+  try {
+    std::size_t used = 0;
+    const long long x = std::stoll(v, &used);
+    if (used != v.size()) bad(name, v, "not an integer");
+    return x;
+  } catch (const std::logic_error&) {
+    bad(name, v, "not an integer");
+  }
+}
+
+bool toBool(const std::string& name, const std::string& v) {
+  if (v == "true" || v == "1" || v.empty()) return true;
+  if (v == "false" || v == "0") return false;
+  bad(name, v, "not a boolean (true/false)");
+}
+
+// Every settable name with its setter; the sim.* names mirror uav_sim.yaml.
+using Setter = std::function<void(WorkerParams&, const std::string& name, const std::string& value)>;
+
+std::map<std::string, Setter> setters() {
+  std::map<std::string, Setter> s;
+  auto str = [&](const char* n, std::string WorkerParams::*m) {
+    s[n] = [m](WorkerParams& p, const std::string&, const std::string& v) { p.*m = v; };
+  };
+  auto i64 = [&](const char* n, int64_t WorkerParams::*m) {
+    s[n] = [m](WorkerParams& p, const std::string& k, const std::string& v) { p.*m = toInt(k, v); };
+  };
+  auto dbl = [&](const char* n, double WorkerParams::*m) {
+    s[n] = [m](WorkerParams& p, const std::string& k, const std::string& v) { p.*m = toDouble(k, v); };
+  };
+  i64("producer_id", &WorkerParams::producer_id);
+  s["num_envs"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const int64_t n = toInt(k, v);
+    if (n < 1 || n > 4096) bad(k, v, "must be 1..4096");
+    p.num_envs = static_cast<int>(n);
+  };
+  s["layouts"] = [](WorkerParams& p, const std::string&, const std::string& v) { p.layouts = parseLayouts(v); };
+  s["seed"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const int64_t x = toInt(k, v);
+    if (x < 0) bad(k, v, "must be >= 0");
+    p.seed = static_cast<uint64_t>(x);
+  };
+  s["steps_per_chunk"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const int64_t n = toInt(k, v);
+    if (n < 1 || n > 32) bad(k, v, "must be 1..32");
+    p.steps_per_chunk = static_cast<int>(n);
+  };
+  str("lcm_url", &WorkerParams::lcm_url);
+  str("channel_prefix", &WorkerParams::channel_prefix);
+  str("key_file", &WorkerParams::key_file);
+  str("weights", &WorkerParams::weights);
+  i64("session_id", &WorkerParams::session_id);
+  i64("quota", &WorkerParams::quota);
+  i64("max_steps", &WorkerParams::max_steps);
+  dbl("duration_s", &WorkerParams::duration_s);
+  dbl("status_period_s", &WorkerParams::status_period_s);
+  s["print_stats"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.print_stats = toBool(k, v); };
+
+  // Doubles and integers of uav_sim::SimConfig, named as in uav_sim.yaml.
+  auto d = [&](const std::string& n, std::function<double&(uav_sim::SimConfig&)> field) {
+    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
+      field(p.sim) = toDouble(k, v);
+    };
+  };
+  auto u = [&](const std::string& n, std::function<uint32_t&(uav_sim::SimConfig&)> field) {
+    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
+      const int64_t x = toInt(k, v);
+      if (x < 1) bad(k, v, "must be >= 1");
+      field(p.sim) = static_cast<uint32_t>(x);
+    };
+  };
+  auto i = [&](const std::string& n, std::function<int&(uav_sim::SimConfig&)> field) {
+    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
+      const int64_t x = toInt(k, v);
+      if (x < 0) bad(k, v, "must be >= 0");
+      field(p.sim) = static_cast<int>(x);
+    };
+  };
+  using C = uav_sim::SimConfig;
+  d("physics_rate_hz", [](C& c) -> double& { return c.physics_rate_hz; });
+  d("control_rate_hz", [](C& c) -> double& { return c.control_rate_hz; });
+  d("lidar.noise_sd_m", [](C& c) -> double& { return c.lidar.noise_sd_m; });
+  d("reward.goal_reward", [](C& c) -> double& { return c.reward.goal_reward; });
+  d("reward.goal_radius_m", [](C& c) -> double& { return c.reward.goal_radius_m; });
+  d("reward.collision_penalty", [](C& c) -> double& { return c.reward.collision_penalty; });
+  d("reward.crash_penalty", [](C& c) -> double& { return c.reward.crash_penalty; });
+  d("reward.stability_coeff", [](C& c) -> double& { return c.reward.stability_coeff; });
+  d("reward.smoothness_coeff", [](C& c) -> double& { return c.reward.smoothness_coeff; });
+  d("reward.progress_coeff", [](C& c) -> double& { return c.reward.progress_coeff; });
+  d("reward.gamma", [](C& c) -> double& { return c.reward.gamma; });
+  d("reward.crash_contact_s", [](C& c) -> double& { return c.reward.crash_contact_s; });
+  d("reward.crash_tilt_rad", [](C& c) -> double& { return c.reward.crash_tilt_rad; });
+  u("reward.t_max_steps", [](C& c) -> uint32_t& { return c.reward.t_max_steps; });
+  d("world.length_m", [](C& c) -> double& { return c.world.length_m; });
+  d("world.width_m", [](C& c) -> double& { return c.world.width_m; });
+  d("world.height_m", [](C& c) -> double& { return c.world.height_m; });
+  d("world.start_x_m", [](C& c) -> double& { return c.world.start_x_m; });
+  d("world.goal_x_m", [](C& c) -> double& { return c.world.goal_x_m; });
+  d("world.start_altitude_m", [](C& c) -> double& { return c.world.start_altitude_m; });
+  d("world.obstacle_density_per_m2", [](C& c) -> double& { return c.world.obstacle_density_per_m2; });
+  i("world.moving_obstacle_count", [](C& c) -> int& { return c.world.moving_obstacle_count; });
+  d("world.moving_obstacle_speed_mps", [](C& c) -> double& { return c.world.moving_obstacle_speed_mps; });
+  return s;
+}
+
+struct YamlParser {
+  yaml_parser_t parser;
+  yaml_document_t doc;
+  bool has_doc = false;
+  YamlParser() { yaml_parser_initialize(&parser); }
+  ~YamlParser() {
+    if (has_doc) yaml_document_delete(&doc);
+    yaml_parser_delete(&parser);
+  }
+};
+
+void flatten(yaml_document_t* doc, yaml_node_t* node, const std::string& prefix, FlatParams& out,
+             const std::string& path) {
+  auto where = [&](yaml_node_t* n) { return path + ":" + std::to_string(n->start_mark.line + 1); };
+  switch (node->type) {
+    case YAML_SCALAR_NODE:
+      out[prefix] = std::string(reinterpret_cast<const char*>(node->data.scalar.value), node->data.scalar.length);
+      break;
+    case YAML_SEQUENCE_NODE: {
+      std::string joined;
+      for (yaml_node_item_t* it = node->data.sequence.items.start; it < node->data.sequence.items.top; ++it) {
+        yaml_node_t* item = yaml_document_get_node(doc, *it);
+        if (item->type != YAML_SCALAR_NODE) throw std::runtime_error(where(item) + ": " + prefix + ": nested lists are not supported");
+        if (!joined.empty()) joined += ",";
+        joined.append(reinterpret_cast<const char*>(item->data.scalar.value), item->data.scalar.length);
+      }
+      out[prefix] = joined;
+      break;
+    }
+    case YAML_MAPPING_NODE:
+      for (yaml_node_pair_t* pr = node->data.mapping.pairs.start; pr < node->data.mapping.pairs.top; ++pr) {
+        yaml_node_t* key = yaml_document_get_node(doc, pr->key);
+        if (key->type != YAML_SCALAR_NODE) throw std::runtime_error(where(key) + ": mapping keys must be scalars");
+        const std::string k(reinterpret_cast<const char*>(key->data.scalar.value), key->data.scalar.length);
+        flatten(doc, yaml_document_get_node(doc, pr->value), prefix.empty() ? k : prefix + "." + k, out, path);
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+}  // namespace
+
+std::vector<int> parseLayouts(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    const auto b = part.find_first_not_of(" \t[");
+    const auto e = part.find_last_not_of(" \t]");
+    if (b == std::string::npos) bad("layouts", text, "empty entry");
+    part = part.substr(b, e - b + 1);
+    const auto dash = part.find('-', 1);
+    const int64_t lo = toInt("layouts", dash == std::string::npos ? part : part.substr(0, dash));
+    const int64_t hi = dash == std::string::npos ? lo : toInt("layouts", part.substr(dash + 1));
+    if (hi < lo || hi - lo > 10000) bad("layouts", text, "bad range " + part);
+    for (int64_t id = lo; id <= hi; ++id) {
+      if (!uav_sim::isValidLayout(static_cast<int>(id))) bad("layouts", text, "invalid layout id " + std::to_string(id));
+      out.push_back(static_cast<int>(id));
+    }
+  }
+  if (out.empty()) bad("layouts", text, "no layout ids");
+  return out;
+}
+
+FlatParams readYamlFile(const std::string& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) throw std::runtime_error("config " + path + ": cannot open (" + std::strerror(errno) + ")");
+  YamlParser y;
+  yaml_parser_set_input_file(&y.parser, f.get());
+  if (!yaml_parser_load(&y.parser, &y.doc)) {
+    throw std::runtime_error("config " + path + ":" + std::to_string(y.parser.problem_mark.line + 1) + ": " +
+                             (y.parser.problem ? y.parser.problem : "YAML error"));
+  }
+  y.has_doc = true;
+  FlatParams out;
+  yaml_node_t* root = yaml_document_get_root_node(&y.doc);
+  if (root == nullptr) return out;  // empty file
+  if (root->type != YAML_MAPPING_NODE) throw std::runtime_error("config " + path + ": the top level must be a mapping");
+  flatten(&y.doc, root, "", out, path);
+  return out;
+}
+
+FlatParams parseFlags(int argc, const char* const* argv) {
+  FlatParams out;
+  for (int a = 0; a < argc; ++a) {
+    std::string arg = argv[a];
+    if (arg.rfind("--", 0) != 0 || arg.size() < 3) throw std::invalid_argument("unexpected argument '" + arg + "'");
+    arg = arg.substr(2);
+    const auto eq = arg.find('=');
+    if (eq != std::string::npos) {
+      out[arg.substr(0, eq)] = arg.substr(eq + 1);
+    } else if (arg == "print_stats" || arg == "help") {
+      out[arg] = "true";
+    } else {
+      if (a + 1 >= argc) throw std::invalid_argument("flag --" + arg + " needs a value");
+      out[arg] = argv[++a];
+    }
+  }
+  return out;
+}
+
+void applyParams(const FlatParams& flat, WorkerParams& params) {
+  static const std::map<std::string, Setter> table = setters();
+  for (const auto& [name, value] : flat) {
+    const auto it = table.find(name);
+    if (it == table.end()) throw std::invalid_argument("unknown parameter '" + name + "' (see --help)");
+    it->second(params, name, value);
+  }
+}
+
+WorkerParams loadParams(int argc, const char* const* argv) {
+  FlatParams flags = parseFlags(argc, argv);
+  WorkerParams p;
+  const auto cfg = flags.find("config");
+  if (cfg != flags.end()) {
+    applyParams(readYamlFile(cfg->second), p);
+    flags.erase(cfg);
+  }
+  applyParams(flags, p);
+  if (p.sim.world.goal_x_m >= p.sim.world.length_m || p.sim.world.start_x_m <= 0.0 ||
+      p.sim.world.goal_x_m <= p.sim.world.start_x_m) {
+    throw std::invalid_argument("parameters sim.world: need 0 < start_x_m < goal_x_m < length_m");
+  }
+  if (p.channel_prefix.empty()) throw std::invalid_argument("parameter channel_prefix is empty");
+  return p;
+}
+
+std::string usage() {
+  std::string names;
+  for (const auto& [name, setter] : setters()) names += "  --" + name + "\n";
+  return "usage: rollout_worker [--config FILE.yaml] [--name=value ...]\n"
+         "Streams rollout chunks of N simulated corridors to ppo_trainer over LCM (docs/rollout_worker.md).\n"
+         "Parameters (YAML keys, nested with dots):\n" + names;
+}
+
+}  // namespace rollout_worker

@@ -1,0 +1,329 @@
+#include "worker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+
+#include "dual_memory_policy/weight_file.hpp"
+#include "uav_nav_lcm/envelope.hpp"
+
+namespace rollout_worker {
+
+namespace dmp = dual_memory_policy;
+namespace lcmp = uav_nav_lcm;
+
+static_assert(sizeof(dmp::Observation) == dmp::kObsDim * sizeof(float),
+              "observations must lie back to back: PolicyBatch reads N * 369 floats");
+
+struct RolloutWorker::Loaded {
+  std::unique_ptr<dmp::PolicyBatch> policy;
+  int lstm_dim = 0;
+};
+
+namespace {
+
+std::vector<uint8_t> readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot open " + path);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (f.bad()) throw std::runtime_error("cannot read " + path);
+  return bytes;
+}
+
+uint64_t simSeed(const WorkerParams& p) {
+  // Workers of one run differ by producer id; 1000003 keeps their seed ranges apart for ~1M
+  // episodes each.
+  return p.seed * 7919u + static_cast<uint64_t>(p.producer_id) * 1000003u;
+}
+
+}  // namespace
+
+RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id)
+    : params_(params),
+      sink_([this, s = std::move(sink)](const uavnav::rollout_chunk& c) {
+        ++stats_.chunks;
+        s(c);
+      }),
+      run_id_(run_id),
+      num_envs_(params.num_envs),
+      sampler_(params.seed * 2654435761u + static_cast<uint64_t>(params.producer_id)),
+      sequence_(std::make_shared<lcmp::SequenceCounter>()) {
+  if (num_envs_ < 1) throw std::invalid_argument("num_envs must be >= 1");
+  const auto& k = params_.sim.controller;
+  limits_ = {static_cast<float>(k.action_vx_max_mps), static_cast<float>(k.action_vy_max_mps),
+             static_cast<float>(k.action_vz_max_mps), static_cast<float>(k.action_yaw_rate_max_radps)};
+  batch_ = std::make_unique<uav_sim::BatchSimulator>(params_.sim, num_envs_, params_.layouts, simSeed(params_));
+  const auto n = static_cast<size_t>(num_envs_);
+  obs_.resize(n);
+  out_.resize(n);
+  u_.resize(n);
+  log_prob_.assign(n, 0.0f);
+  episode_return_.assign(n, 0.0);
+  setpoints_ = uav_sim::BatchSimulator::Actions::Zero(num_envs_, 4);
+}
+
+RolloutWorker::~RolloutWorker() = default;
+
+std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& path, const lcmp::Digest& sha256,
+                                                           int32_t version, std::string* error) const {
+  auto refuse = [&](const std::string& why) -> std::unique_ptr<Loaded> {
+    if (error != nullptr) *error = path + ": " + why;
+    return nullptr;
+  };
+  std::vector<uint8_t> bytes;
+  try {
+    bytes = readFile(path);
+  } catch (const std::exception& e) {
+    return refuse(e.what());
+  }
+  // Hash and parse the same bytes: the file cannot change between the two.
+  const lcmp::Digest actual = lcmp::sha256(bytes.data(), bytes.size());
+  if (actual != sha256) {
+    return refuse("SHA-256 " + lcmp::toHex(actual.data(), actual.size()) + " differs from the announced " +
+                  lcmp::toHex(sha256.data(), sha256.size()));
+  }
+  try {
+    const dmp::WeightFile wf = dmp::WeightFile::fromBytes(bytes);
+    const dmp::ModelConfig& c = wf.config();
+    if (static_cast<int64_t>(c.policy_version) != version) {
+      return refuse("the file holds policy version " + std::to_string(c.policy_version) + ", announced " +
+                    std::to_string(version));
+    }
+    if (c.obs_dim != dmp::kObsDim || c.act_dim != dmp::kActDim) return refuse("observation/action size differs");
+    for (int i = 0; i < dmp::kActDim; ++i) {
+      if (std::abs(c.action_limits[static_cast<size_t>(i)] - limits_[static_cast<size_t>(i)]) > 1e-6f) {
+        return refuse("action limit " + std::to_string(i) + " is " + std::to_string(c.action_limits[static_cast<size_t>(i)]) +
+                      ", the simulator's is " + std::to_string(limits_[static_cast<size_t>(i)]));
+      }
+    }
+    if (static_cast<uint32_t>(c.t_max) < params_.sim.reward.t_max_steps) {
+      return refuse("model t_max " + std::to_string(c.t_max) + " is shorter than the episodes (" +
+                    std::to_string(params_.sim.reward.t_max_steps) + " steps)");
+    }
+    const int lstm_dim = c.hasLstm() ? c.lstm_hidden : 0;
+    if (lstm_dim_ >= 0 && lstm_dim != lstm_dim_) {
+      return refuse("LSTM size " + std::to_string(lstm_dim) + " differs from the running model's " +
+                    std::to_string(lstm_dim_));
+    }
+    auto loaded = std::make_unique<Loaded>();
+    loaded->policy = std::make_unique<dmp::PolicyBatch>(wf, num_envs_);
+    loaded->lstm_dim = lstm_dim;
+    return loaded;
+  } catch (const std::exception& e) {
+    return refuse(e.what());
+  }
+}
+
+AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::string* error) {
+  const bool fresh = gate_.onAnnounce(info);
+  if (fresh) {
+    loaded_matches_gate_ = false;
+    if (policy_ != nullptr) {
+      // The old policy's steps go out now, signed and versioned as the old policy's.
+      if (settle()) memory_dirty_ = true;
+    }
+  } else if (loaded_matches_gate_) {
+    return AnnounceOutcome::kIgnored;
+  }
+  std::unique_ptr<Loaded> loaded = load(info.path, info.sha256, info.version, error);
+  if (!loaded) {
+    ++stats_.refusals;
+    return AnnounceOutcome::kRefused;
+  }
+  if (writers_.empty()) {
+    lstm_dim_ = loaded->lstm_dim;
+    lcmp::ChunkWriterConfig wc;
+    wc.producer_id = params_.producer_id;
+    wc.run_id = run_id_;
+    wc.obs_dim = dmp::kObsDim;
+    wc.lstm_dim = lstm_dim_;
+    wc.steps_per_chunk = params_.steps_per_chunk;
+    writers_.reserve(static_cast<size_t>(num_envs_));
+    for (int i = 0; i < num_envs_; ++i) {
+      writers_.emplace_back(wc, sink_, sequence_);
+      writers_.back().beginEpisode(next_episode_id_++);
+    }
+    h_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
+    c_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
+  } else {
+    // Episodes go on under the new weights with fresh memory; the next chunk of each says so.
+    for (auto& w : writers_) w.resetMemory();
+  }
+  policy_ = std::move(loaded->policy);
+  memory_dirty_ = false;
+  session_id_ = info.session_id;
+  version_ = info.version;
+  loaded_matches_gate_ = true;
+  ++stats_.adoptions;
+  return AnnounceOutcome::kAdopted;
+}
+
+bool RolloutWorker::canStep() const { return loaded_matches_gate_ && gate_.remaining() > 0; }
+
+int64_t RolloutWorker::quotaRemaining() const { return loaded_matches_gate_ ? gate_.remaining() : 0; }
+
+void RolloutWorker::buildObservations() {
+  for (int i = 0; i < num_envs_; ++i) {
+    const uav_sim::Simulator& sim = batch_->env(i);
+    const uav_sim::LidarScan& scan = sim.scan();
+    dmp::ScanView sv;
+    sv.ranges_m = scan.ranges_m.data();
+    sv.count = uav_sim::kNumBeams;
+    sv.angle_min_rad = scan.angle_min_rad;
+    sv.angle_increment_rad = scan.angle_increment_rad;
+    sv.range_min_m = scan.range_min_m;
+    sv.range_max_m = scan.range_max_m;
+    const uav_sim::VehicleState st = sim.state();
+    dmp::VehicleView vv;
+    vv.orientation = {st.orientation.w(), st.orientation.x(), st.orientation.y(), st.orientation.z()};
+    vv.linear_velocity_body_mps = {st.linear_velocity_body_mps.x(), st.linear_velocity_body_mps.y(),
+                                   st.linear_velocity_body_mps.z()};
+    vv.position_m = {st.position_m.x(), st.position_m.y(), st.position_m.z()};
+    const Eigen::Vector3d& goal = sim.episode().goal_m;
+    dmp::buildObservation(sv, vv, {goal.x(), goal.y(), goal.z()}, limits_, obs_[static_cast<size_t>(i)]);
+  }
+}
+
+void RolloutWorker::policyStep() {
+  if (lstm_dim_ > 0) {
+    for (int i = 0; i < num_envs_; ++i) {
+      const auto off = static_cast<size_t>(i * lstm_dim_);
+      Eigen::Map<Eigen::VectorXf>(h_before_.data() + off, lstm_dim_) = policy_->lstmHidden(i);
+      Eigen::Map<Eigen::VectorXf>(c_before_.data() + off, lstm_dim_) = policy_->lstmCell(i);
+    }
+  }
+  policy_->step(obs_[0].data(), out_.data());
+}
+
+lcmp::EndReason RolloutWorker::endReasonOf(const uav_sim::StepInfo& info) const {
+  if (info.reached_goal) return lcmp::EndReason::kReachedGoal;
+  if (info.crashed) return lcmp::EndReason::kCrashed;
+  if (info.out_of_bounds) return lcmp::EndReason::kOutOfBounds;
+  return lcmp::EndReason::kTimeLimit;
+}
+
+void RolloutWorker::endEpisode(int i, lcmp::EndReason reason, float bootstrap_value) {
+  lcmp::ChunkWriter& w = writers_[static_cast<size_t>(i)];
+  if (!w.inEpisode()) return;
+  const bool had_steps = w.episodeStep() > 0;
+  w.endEpisode(reason, bootstrap_value);
+  if (!had_steps) return;
+  ++stats_.episodes;
+  stats_.return_sum += episode_return_[static_cast<size_t>(i)];
+  episode_return_[static_cast<size_t>(i)] = 0.0;
+  switch (reason) {
+    case lcmp::EndReason::kReachedGoal: ++stats_.goals; break;
+    case lcmp::EndReason::kCrashed: ++stats_.crashes; break;
+    case lcmp::EndReason::kOutOfBounds: ++stats_.out_of_bounds; break;
+    case lcmp::EndReason::kTimeLimit: ++stats_.time_limits; break;
+    case lcmp::EndReason::kProducer: ++stats_.producer_ends; break;
+    case lcmp::EndReason::kNone: break;
+  }
+}
+
+void RolloutWorker::resetAllMemory() {
+  policy_->reset();
+  for (auto& w : writers_) w.resetMemory();
+}
+
+int RolloutWorker::tick() {
+  if (!canStep()) return 0;
+  if (memory_dirty_) {
+    resetAllMemory();
+    memory_dirty_ = false;
+  }
+  buildObservations();
+  policyStep();
+  for (int i = 0; i < num_envs_; ++i) {
+    const auto s = static_cast<size_t>(i);
+    const uav_sim::StepInfo& last = batch_->env(i).lastStep();
+    if (last.done()) {
+      // Terminal observation: its value is this tick's; the batch step below resets the env.
+      endEpisode(i, endReasonOf(last), last.terminated ? 0.0f : out_[s].value);
+      setpoints_.row(i).setZero();
+      continue;
+    }
+    u_[s] = sampler_.sample(out_[s]);
+    log_prob_[s] = dmp::gaussianLogProb(u_[s], out_[s].mean, out_[s].log_std);
+    const dmp::Action sp = dmp::actionToSetpoint(u_[s], limits_);
+    for (int j = 0; j < dmp::kActDim; ++j) setpoints_(i, j) = sp[static_cast<size_t>(j)];
+  }
+  batch_->step(setpoints_);
+  int steps = 0;
+  for (int i = 0; i < num_envs_; ++i) {
+    const auto s = static_cast<size_t>(i);
+    if (batch_->wasReset(i)) {
+      writers_[s].beginEpisode(next_episode_id_++);
+      policy_->reset(i);
+      continue;
+    }
+    const uav_sim::StepInfo& info = batch_->env(i).lastStep();
+    lcmp::StepRecord rec;
+    rec.obs = obs_[s].data();
+    rec.u = u_[s];
+    rec.log_prob = log_prob_[s];
+    rec.value = out_[s].value;
+    rec.reward = static_cast<float>(info.reward.total());
+    rec.reward_terms = {static_cast<float>(info.reward.goal), static_cast<float>(info.reward.collision),
+                        static_cast<float>(info.reward.stability), static_cast<float>(info.reward.smoothness),
+                        static_cast<float>(info.reward.progress)};
+    rec.collided = info.collided;
+    rec.terminated = info.terminated;
+    rec.truncated = info.truncated;
+    rec.policy_version = version_;
+    if (lstm_dim_ > 0) {
+      rec.lstm_h = h_before_.data() + s * static_cast<size_t>(lstm_dim_);
+      rec.lstm_c = c_before_.data() + s * static_cast<size_t>(lstm_dim_);
+    }
+    writers_[s].addStep(rec);
+    episode_return_[s] += info.reward.total();
+    stats_.collisions += info.collided ? 1 : 0;
+    // A termination needs no value: end it now so that its chunk leaves with this tick.
+    if (info.terminated) endEpisode(i, endReasonOf(info), 0.0f);
+    ++steps;
+  }
+  ++stats_.ticks;
+  stats_.steps += steps;
+  gate_.consume(steps);
+  if (gate_.remaining() <= 0 && settle()) memory_dirty_ = true;
+  return steps;
+}
+
+bool RolloutWorker::settle() {
+  bool truncation_waits = false;
+  for (int i = 0; i < num_envs_; ++i) {
+    const uav_sim::StepInfo& last = batch_->env(i).lastStep();
+    truncation_waits |= writers_[static_cast<size_t>(i)].inEpisode() && last.truncated;
+  }
+  if (truncation_waits) {
+    buildObservations();
+    policyStep();
+  }
+  for (int i = 0; i < num_envs_; ++i) {
+    const uav_sim::StepInfo& last = batch_->env(i).lastStep();
+    if (last.truncated) endEpisode(i, lcmp::EndReason::kTimeLimit, out_[static_cast<size_t>(i)].value);
+    writers_[static_cast<size_t>(i)].flush();
+  }
+  return truncation_waits;
+}
+
+void RolloutWorker::finish() {
+  if (policy_ == nullptr) return;
+  buildObservations();
+  policyStep();
+  for (int i = 0; i < num_envs_; ++i) {
+    const uav_sim::StepInfo& last = batch_->env(i).lastStep();
+    const float v = out_[static_cast<size_t>(i)].value;
+    if (last.terminated) {
+      endEpisode(i, endReasonOf(last), 0.0f);
+    } else if (last.truncated) {
+      endEpisode(i, lcmp::EndReason::kTimeLimit, v);
+    } else {
+      endEpisode(i, lcmp::EndReason::kProducer, v);
+    }
+  }
+}
+
+}  // namespace rollout_worker

@@ -1,0 +1,149 @@
+// The fast-path producer (DESIGN 3): N simulated corridors (uav_sim::BatchSimulator) stepped in
+// one thread by the batched policy (dual_memory_policy::PolicyBatch), every step recorded into
+// rollout chunks (uav_nav_lcm::ChunkWriter, one per environment). No LCM socket and no ROS here:
+// chunks leave through the sink, announces come in through onAnnounce(); rollout_worker.cpp
+// wires both to LCM. docs/rollout_worker.md states the rules; the short form:
+//
+// - One tick: observation of every env (the one builder) -> PolicyBatch step -> u sampled per
+//   env, log N(u; mean, std) as the trainer computes it -> setpoint clip(u,-1,1)*limits ->
+//   BatchSimulator step -> one StepRecord per env that moved. An env whose last step ended its
+//   episode is reset by that BatchSimulator step instead; the policy's value of its terminal
+//   observation, taken in the same tick, is the bootstrap of a truncated episode (0 at a
+//   termination), and its policy memory restarts for the new episode.
+// - Quota (on-policy): a tick runs only while the quota of the current version is not used up
+//   (a tick takes up to N steps, so the last one may pass it by < N). When it is used up every
+//   held step is emitted at once (bootstrap NaN where the next value is not known).
+// - Weight swap (a newer announce whose file verifies): the old policy first settles the
+//   episodes whose terminal observation still waits for its value, every writer flushes, then
+//   the new weights take over with fresh memory. Episodes in flight go on (ending them would
+//   make every episode shorter than quota/N steps and none could reach the goal); each
+//   continuing chunk says where the memory restarted (rollout_chunk.memory_start), so the
+//   trainer replays it exactly.
+//
+// Not thread-safe: one thread calls everything.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dual_memory_policy/observation.hpp"
+#include "dual_memory_policy/policy.hpp"
+#include "dual_memory_policy/sampler.hpp"
+#include "params.hpp"
+#include "uav_nav_lcm/announce_receiver.hpp"
+#include "uav_nav_lcm/chunk_writer.hpp"
+#include "uav_sim/batch_simulator.hpp"
+
+namespace rollout_worker {
+
+struct WorkerStats {
+  int64_t steps = 0;          // environment steps recorded (sent or held)
+  int64_t ticks = 0;
+  int64_t chunks = 0;         // chunks handed to the sink
+  int64_t episodes = 0;       // episodes ended (any reason)
+  int64_t goals = 0;
+  int64_t crashes = 0;
+  int64_t out_of_bounds = 0;
+  int64_t time_limits = 0;
+  int64_t producer_ends = 0;  // ended by finish()
+  int64_t collisions = 0;     // contact events
+  double return_sum = 0.0;    // raw returns of the ended episodes
+  int64_t adoptions = 0;      // weight files taken into use
+  int64_t refusals = 0;       // weight files refused (old weights kept)
+};
+
+enum class AnnounceOutcome {
+  kIgnored,   // same version again (maybe a larger quota): nothing to load
+  kAdopted,   // a new version (or session) whose file verified: now in use
+  kRefused,   // its file failed a check: the worker waits (no steps with old weights for it)
+};
+
+class RolloutWorker {
+ public:
+  using Sink = uav_nav_lcm::ChunkWriter::Sink;
+
+  // Throws std::invalid_argument for bad parameters (layouts, sizes).
+  RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id);
+  ~RolloutWorker();
+  RolloutWorker(const RolloutWorker&) = delete;
+  RolloutWorker& operator=(const RolloutWorker&) = delete;
+
+  // Handles a verified announce (AnnounceReceiver): a new version or session settles the
+  // episodes of the old policy, flushes every writer, then loads and checks the file (its
+  // SHA-256 must equal info.sha256, the loader's full validation, the file's policy version
+  // must equal info.version, and its action limits, observation size, variant and t_max must
+  // fit the simulator). A refused file is retried when the same version is announced again.
+  // *error says why a file was refused.
+  AnnounceOutcome onAnnounce(const uav_nav_lcm::AnnounceInfo& info, std::string* error = nullptr);
+
+  // True when the current version's file is in use and its quota is not used up.
+  bool canStep() const;
+  // Steps still allowed with the current version (0 before the first adoption).
+  int64_t quotaRemaining() const;
+
+  // One tick of every environment; returns the steps recorded (0 if !canStep()). When the
+  // tick uses up the quota, every held step is emitted.
+  int tick();
+
+  // Shutdown: one value-only pass of the policy, then every episode in flight ends (a
+  // producer truncation with that value as bootstrap, or its own terminal reason).
+  void finish();
+
+  const WorkerStats& stats() const { return stats_; }
+  int32_t policyVersion() const { return version_; }
+  int64_t sessionId() const { return session_id_; }
+  bool hasPolicy() const { return policy_ != nullptr; }
+  int numEnvs() const { return num_envs_; }
+  const uav_sim::BatchSimulator& batch() const { return *batch_; }
+  const dual_memory_policy::PolicyBatch* policy() const { return policy_.get(); }
+  // The observation of env i as the last tick fed it to the policy.
+  const dual_memory_policy::Observation& observation(int i) const { return obs_[static_cast<size_t>(i)]; }
+
+ private:
+  struct Loaded;
+  std::unique_ptr<Loaded> load(const std::string& path, const uav_nav_lcm::Digest& sha256, int32_t version,
+                               std::string* error) const;
+  void buildObservations();
+  void policyStep();  // memory (h, c) before the step saved, outputs in out_
+  void endEpisode(int i, uav_nav_lcm::EndReason reason, float bootstrap_value);
+  uav_nav_lcm::EndReason endReasonOf(const uav_sim::StepInfo& info) const;
+  // Ends the episodes whose terminal observation waits (a value pass of the current policy if
+  // one of them was truncated), then flushes every writer. Returns whether the policy stepped.
+  bool settle();
+  void resetAllMemory();
+
+  WorkerParams params_;
+  Sink sink_;
+  int64_t run_id_;
+  int num_envs_;
+  std::unique_ptr<uav_sim::BatchSimulator> batch_;
+  std::unique_ptr<dual_memory_policy::PolicyBatch> policy_;
+  std::array<float, dual_memory_policy::kActDim> limits_{};
+  dual_memory_policy::GaussianSampler sampler_;
+  uav_nav_lcm::QuotaGate gate_;
+  // What is loaded: the gate's (session, version) once onAnnounce succeeded.
+  int64_t session_id_ = 0;
+  int32_t version_ = -1;
+  bool loaded_matches_gate_ = false;
+  bool memory_dirty_ = false;  // a value pass advanced the memory without a sim step
+
+  std::shared_ptr<uav_nav_lcm::SequenceCounter> sequence_;
+  std::vector<uav_nav_lcm::ChunkWriter> writers_;  // created at the first adoption (lstm size)
+  int lstm_dim_ = -1;
+  int64_t next_episode_id_ = 0;
+
+  std::vector<dual_memory_policy::Observation> obs_;          // (N) contiguous, the policy's input
+  std::vector<dual_memory_policy::PolicyOutput> out_;         // (N)
+  std::vector<float> h_before_, c_before_;                    // (N * lstm_dim)
+  std::vector<dual_memory_policy::Action> u_;                 // (N)
+  std::vector<float> log_prob_;                               // (N)
+  std::vector<double> episode_return_;                        // (N) raw
+  uav_sim::BatchSimulator::Actions setpoints_;
+  WorkerStats stats_;
+};
+
+}  // namespace rollout_worker

@@ -1,0 +1,88 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "params.hpp"
+
+namespace {
+
+using rollout_worker::loadParams;
+using rollout_worker::parseLayouts;
+using rollout_worker::WorkerParams;
+
+std::string writeTemp(const std::string& text) {
+  char name[] = "/tmp/rollout_worker_params_XXXXXX";
+  const int fd = mkstemp(name);
+  EXPECT_GE(fd, 0);
+  std::ofstream(name) << text;
+  close(fd);
+  return name;
+}
+
+TEST(Params, test_shipped_config_loads_with_the_simulator_defaults) {
+  const std::string cfg = std::string(RW_CONFIG_DIR) + "/rollout_worker.yaml";
+  const char* argv[] = {"--config", cfg.c_str()};
+  const WorkerParams p = loadParams(2, argv);
+  EXPECT_EQ(p.num_envs, 16);
+  EXPECT_EQ(p.layouts, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(p.channel_prefix, "UAVNAV_");
+  EXPECT_DOUBLE_EQ(p.sim.world.goal_x_m, 28.5);
+  EXPECT_EQ(p.sim.reward.t_max_steps, 600u);
+}
+
+TEST(Params, test_flags_override_the_yaml_file_and_nested_names_reach_the_sim_config) {
+  const std::string path = writeTemp("num_envs: 4\nsim:\n  world:\n    length_m: 12.0\n    goal_x_m: 10.5\n");
+  const char* argv[] = {"--config", path.c_str(), "--num_envs=8", "--sim.world.obstacle_density_per_m2", "0",
+                        "--layouts=0-2,6"};
+  const WorkerParams p = loadParams(6, argv);
+  std::remove(path.c_str());
+  EXPECT_EQ(p.num_envs, 8);
+  EXPECT_DOUBLE_EQ(p.sim.world.length_m, 12.0);
+  EXPECT_DOUBLE_EQ(p.sim.world.goal_x_m, 10.5);
+  EXPECT_DOUBLE_EQ(p.sim.world.obstacle_density_per_m2, 0.0);
+  EXPECT_EQ(p.layouts, (std::vector<int>{0, 1, 2, 6}));
+}
+
+TEST(Params, test_unknown_name_is_refused_by_name) {
+  const char* argv[] = {"--sim.world.lenght_m=3"};
+  try {
+    loadParams(1, argv);
+    FAIL() << "accepted a misspelt parameter";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sim.world.lenght_m"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Params, test_malformed_values_and_layouts_are_refused) {
+  const char* not_int[] = {"--num_envs=4x"};
+  EXPECT_THROW(loadParams(1, not_int), std::invalid_argument);
+  const char* zero_envs[] = {"--num_envs=0"};
+  EXPECT_THROW(loadParams(1, zero_envs), std::invalid_argument);
+  const char* big_chunk[] = {"--steps_per_chunk=33"};
+  EXPECT_THROW(loadParams(1, big_chunk), std::invalid_argument);
+  const char* goal_outside[] = {"--sim.world.goal_x_m=40"};
+  EXPECT_THROW(loadParams(1, goal_outside), std::invalid_argument);
+  EXPECT_THROW(parseLayouts("0-5,42"), std::invalid_argument);
+  EXPECT_THROW(parseLayouts("3-1"), std::invalid_argument);
+  EXPECT_EQ(parseLayouts("[100, 101]"), (std::vector<int>{100, 101}));
+}
+
+TEST(Params, test_yaml_syntax_error_names_the_file_and_line) {
+  const std::string path = writeTemp("num_envs: 4\nsim: [unclosed\n");
+  const char* argv[] = {"--config", path.c_str()};
+  try {
+    loadParams(2, argv);
+    FAIL() << "accepted broken YAML";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
+}
+
+}  // namespace

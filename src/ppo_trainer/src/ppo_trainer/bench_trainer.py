@@ -5,7 +5,8 @@
 Prints human-readable lines and one `BENCH {json}` line per figure:
 trainer.update.samples_per_s (the paper's update: 2048 steps, 4 epochs, 4 x 128 minibatches,
 on one thread), the same with the alternative layouts (unpacked rows, context cached per
-update) for comparison, and trainer.lcm_intake.steps_per_s / loss_fraction (a publisher
+update) for comparison, trainer.update.cycle_s (what producers wait per update: batch, update,
+export, checkpoint), and trainer.lcm_intake.steps_per_s / loss_fraction (a publisher
 process floods signed 32-step chunks at a fixed rate; the intake verifies and decodes them).
 """
 
@@ -34,9 +35,10 @@ def bench(name: str, value: float, unit: str) -> None:
     print("BENCH " + json.dumps({"name": name, "value": round(value, 3), "unit": unit}), flush=True)
 
 
-def realistic_segments(variant: str, steps: int = 2048):
-    """The second of two consecutive batches of 4 streams in a sim-sized corridor: whole
-    episodes and episodes that continue from the previous update (stored state + context)."""
+def realistic_chunks(variant: str, steps: int = 2048):
+    """Two consecutive rollouts of 4 streams in a sim-sized corridor (fresh model, versions 0
+    and 1): the second holds whole episodes and episodes that continue from the first (stored
+    state + context)."""
     torch.manual_seed(0)
     model = PolicyNet(PolicyConfig(variant=variant))
     env = ToyCorridorConfig(goal_distance_m=27.0, t_max=600)
@@ -45,10 +47,37 @@ def realistic_segments(variant: str, steps: int = 2048):
     prod.run(steps)
     prod.set_policy(copy.deepcopy(model), 1)
     prod.run(steps + 64)
+    return model, chunks
+
+
+def realistic_segments(variant: str, steps: int = 2048):
+    model, chunks = realistic_chunks(variant, steps)
     sb = SegmentBuilder(369, context_length(model))
     for c in chunks:
         sb.add(c, c.policy_version == 1)
     return model, sb.take(1)
+
+
+def bench_cycle(variant: str, repeats: int) -> float:
+    """Seconds the trainer keeps producers waiting per update: segments -> batch -> PPO
+    update -> weight file export + announce (producers resume here) -> checkpoint -> log."""
+    import tempfile
+    from ppo_trainer.trainer import Trainer, TrainerConfig
+    _, chunks = realistic_chunks(variant)
+    times = []
+    for r in range(repeats):
+        with tempfile.TemporaryDirectory() as d:
+            tr = Trainer(TrainerConfig(variant=variant, out_dir=d, progress_bar=False, resume=False), use_lcm=False)
+            tr.version = 1
+            tr.feed([(c, c.policy_version == 1) for c in chunks])
+            t = time.perf_counter()
+            res = tr.update()
+            times.append(time.perf_counter() - t)
+            tr.close()
+    med = statistics.median(times)
+    print(f"update cycle {variant}: {res.stats.steps} steps, median {med:.2f} s over {repeats} "
+          f"(batch + update + export + checkpoint + log)", flush=True)
+    return med
 
 
 def bench_update(variant: str, repeats: int) -> Dict[str, float]:
@@ -56,21 +85,23 @@ def bench_update(variant: str, repeats: int) -> Dict[str, float]:
     layouts = {"packed, context per minibatch": PPOConfig(),
                "unpacked, context per minibatch": PPOConfig(pack_sequences=False),
                "packed, context per update": PPOConfig(context_refresh="update")}
-    out = {}
-    for label, cfg in layouts.items():
-        batch = build_batch(segments, model, None, cfg)
-        times = []
-        for r in range(repeats):
-            m = copy.deepcopy(model)
-            up = PPOUpdater(m, cfg, seed=r)
+    batches = {label: build_batch(segments, model, None, cfg) for label, cfg in layouts.items()}
+    times: Dict[str, List[float]] = {label: [] for label in layouts}
+    stats = {}
+    for r in range(repeats):  # round robin, so that machine load hits every layout alike
+        for label, cfg in layouts.items():
+            up = PPOUpdater(copy.deepcopy(model), cfg, seed=r)
             t = time.perf_counter()
-            st = up.update(batch, version=1)
-            times.append(time.perf_counter() - t)
-        med = statistics.median(times)
+            stats[label] = up.update(batches[label], version=1)
+            times[label].append(time.perf_counter() - t)
+    out = {}
+    for label in layouts:
+        med = statistics.median(times[label])
+        st = stats[label]
         out[label] = st.steps / med
-        print(f"update {variant} [{label}]: {st.steps} steps in {batch.n_sequences} rows, {st.minibatches} "
-              f"minibatches, median {med:.2f} s over {repeats} -> {st.steps / med:.0f} samples/s "
-              f"(max |dlogp| {st.max_log_prob_diff:.1e})", flush=True)
+        print(f"update {variant} [{label}]: {st.steps} steps in {batches[label].n_sequences} rows, "
+              f"{st.minibatches} minibatches, median {med:.2f} s over {repeats} -> {st.steps / med:.0f} "
+              f"samples/s (max |dlogp| {st.max_log_prob_diff:.1e})", flush=True)
     return out
 
 
@@ -144,6 +175,7 @@ def main() -> int:
     bench("trainer.update.samples_per_s", rates["packed, context per minibatch"], "steps/s")
     bench("trainer.update.unpacked_samples_per_s", rates["unpacked, context per minibatch"], "steps/s")
     bench("trainer.update.context_per_update_samples_per_s", rates["packed, context per update"], "steps/s")
+    bench("trainer.update.cycle_s", bench_cycle(args.variant, args.repeats), "s")
     if not args.skip_intake:
         bench_intake(args.intake_rate, args.intake_seconds)
     return 0

@@ -138,6 +138,9 @@ class Trainer:
         self.checkpoint_path = os.path.join(cfg.out_dir, "checkpoint.pt")
         self.log_dir = os.path.join(cfg.out_dir, "logs")
         os.makedirs(self.weights_dir, exist_ok=True)
+        if not cfg.resume and os.path.exists(self.checkpoint_path):
+            raise ValueError(f"{self.checkpoint_path} exists and resume is off: resume it or use "
+                             f"another out_dir (nothing is overwritten)")
         self.resumed = cfg.resume and self._resume()
         self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None)
         # A new session on every start: chunks signed for an earlier session are refused.
@@ -207,10 +210,12 @@ class Trainer:
 
     def _publish_announce(self) -> None:
         self._last_announce = self.clock()
-        if self._lc_pub is None or self.announce is None:
+        if self.announce is None:
             return
         self.announce.quotas = dict(self.quotas)
         self.announce.default_quota = self.default_quota
+        if self._lc_pub is None:
+            return
         payload = codec.encode_announce(self.announce)
         self._lc_pub.publish(self.policy_channel, codec.seal(self._key, self.policy_channel,
                                                              self.session_id, payload))
@@ -225,14 +230,18 @@ class Trainer:
         self.default_quota = per
         self.delivered = {}
 
-    def _top_up(self, deficit: int) -> None:
-        """Nothing arrived for stall_timeout_s and the batch is short (a producer died or
-        data was lost): raise every quota of this version and announce again."""
-        n = max(1, len(self.quotas))
-        inc = math.ceil(deficit / n) + self.cfg.quota_margin
-        self.quotas = {p: q + inc for p, q in self.quotas.items()}
-        self.default_quota += inc
+    def _top_up(self, deficit: int) -> bool:
+        """Nothing arrived for stall_timeout_s, the batch is short (a producer died or data was
+        lost) and some producer has used its quota (it is waiting): raise the quotas of the
+        producers that delivered this version and announce again. Returns whether it did."""
+        waiting = [p for p, n in self.delivered.items() if n >= self.quotas.get(p, self.default_quota)]
+        if not waiting:
+            return False
+        inc = math.ceil(deficit / len(waiting)) + self.cfg.quota_margin
+        for p in self.delivered:
+            self.quotas[p] = self.quotas.get(p, self.default_quota) + inc
         self._publish_announce()
+        return True
 
     # ----- data -----
     def feed(self, items: List[Tuple[Chunk, bool]]) -> None:

@@ -1,9 +1,12 @@
-// ODE corridor world: geoms for floor, walls, static obstacles and kinematic movers, and the
+// ODE corridor world: geoms for floor, walls, static obstacles and moving obstacles, and the
 // vehicle-vs-world contact generation with soft contacts.
 #include "uav_sim/world.hpp"
 
 #include "random.hpp"
 
+#include <Eigen/Core>
+
+#include <cstdint>
 #include <mutex>
 
 namespace uav_sim {
@@ -60,16 +63,14 @@ World::World(const WorldParams& params, const Layout& layout, uint64_t mover_see
     static_geoms_.push_back(g);
   }
   std::mt19937_64 rng(mixSeed(mover_seed ^ kMoverPhaseSalt));
-  for (const MovingObstacle& m : layout.movers) {
+  for (size_t i = 0; i < layout.movers.size(); ++i) {
+    const MovingObstacle& m = layout.movers[i];
     Mover mv;
-    mv.body = dBodyCreate(world_);
-    dBodySetKinematic(mv.body);
     mv.geom = dCreateCylinder(space_, m.radius_m, height);
-    dGeomSetBody(mv.geom, mv.body);
+    dGeomSetData(mv.geom, reinterpret_cast<void*>(static_cast<intptr_t>(i + 1)));  // 0: not a mover
     mv.y_m = uniform(rng, m.y_min_m, m.y_max_m);
     mv.vy_mps = (uniform01(rng) < 0.5 ? -1.0 : 1.0) * params.moving_obstacle_speed_mps;
-    dBodySetPosition(mv.body, m.x_m, mv.y_m, 0.5 * height);
-    dBodySetLinearVel(mv.body, 0.0, mv.vy_mps, 0.0);
+    dGeomSetPosition(mv.geom, m.x_m, mv.y_m, 0.5 * height);
     movers_.push_back(mv);
   }
 }
@@ -82,21 +83,44 @@ World::~World() {
 
 void World::nearCallback(void* data, dGeomID o1, dGeomID o2) {
   World* self = static_cast<World*>(data);
+  const bool first_is_vehicle = dGeomGetBody(o1) == self->collide_body_;
+  dGeomID vehicle = first_is_vehicle ? o1 : o2;
+  dGeomID other = first_is_vehicle ? o2 : o1;
   dContact contact[kMaxContactsPerPair];
-  const int n = dCollide(o1, o2, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
+  // g1 = vehicle: each normal points from `other` towards the vehicle.
+  const int n = dCollide(vehicle, other, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
   if (n <= 0) return;
-  // o1 is the vehicle geom (dSpaceCollide2 keeps argument order for a geom vs a space).
-  dGeomID other = (dGeomGetBody(o1) == self->collide_body_) ? o2 : o1;
   self->collide_summary_.any = true;
   if (other == self->floor_) self->collide_summary_.floor = true;
-  dBodyID other_body = dGeomGetBody(other);
+  const intptr_t mover = reinterpret_cast<intptr_t>(dGeomGetData(other));
+  const Eigen::Vector3d v_other =
+      mover > 0 ? Eigen::Vector3d(0.0, self->movers_[static_cast<size_t>(mover - 1)].vy_mps, 0.0)
+                : Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
-    contact[i].surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
-    contact[i].surface.mu = kContactFriction;
-    contact[i].surface.soft_erp = kContactErp;
-    contact[i].surface.soft_cfm = kContactCfm;
+    dSurfaceParameters& surface = contact[i].surface;
+    surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+    surface.mu = kContactFriction;
+    surface.soft_erp = kContactErp;
+    surface.soft_cfm = kContactCfm;
+    if (mover > 0) {
+      // A mover is a geom moved by us, not a body: its velocity enters the contact as surface
+      // motion, so the solver sees the same relative velocity as against a kinematic body
+      // (row targets: (v_vehicle - v_mover) . n >= pushout, zero relative slip along fdir1).
+      const Eigen::Vector3d normal(contact[i].geom.normal[0], contact[i].geom.normal[1], contact[i].geom.normal[2]);
+      surface.mode |= dContactMotionN;
+      surface.motionN = v_other.dot(normal);
+      const Eigen::Vector3d tangential = v_other - surface.motionN * normal;
+      if (tangential.norm() > 1e-9) {
+        const Eigen::Vector3d t1 = tangential.normalized();
+        surface.mode |= dContactFDir1 | dContactMotion1;
+        contact[i].fdir1[0] = t1.x();
+        contact[i].fdir1[1] = t1.y();
+        contact[i].fdir1[2] = t1.z();
+        surface.motion1 = tangential.norm();
+      }
+    }
     dJointID j = dJointCreateContact(self->world_, self->contacts_, &contact[i]);
-    dJointAttach(j, self->collide_body_, other_body);
+    dJointAttach(j, self->collide_body_, nullptr);  // the world is static or moved by us
   }
 }
 
@@ -120,8 +144,7 @@ void World::advanceMovers(double dt_s) {
       mv.y_m = 2.0 * m.y_min_m - mv.y_m;
       mv.vy_mps = std::abs(mv.vy_mps);
     }
-    dBodySetPosition(mv.body, m.x_m, mv.y_m, 0.5 * params_.height_m);
-    dBodySetLinearVel(mv.body, 0.0, mv.vy_mps, 0.0);
+    dGeomSetPosition(mv.geom, m.x_m, mv.y_m, 0.5 * params_.height_m);
   }
 }
 

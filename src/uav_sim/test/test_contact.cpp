@@ -114,7 +114,7 @@ TEST(Contact, HeadOnImpactAtFullSpeedKeepsTheStateFiniteAndOutsideTheObstacle) {
   EXPECT_LT(max_x, 5.5 - 0.3 + 0.05);  // penetration of the soft contact stays a few cm
 }
 
-TEST(Contact, AMovingObstacleHittingAHoveringVehicleIsACollisionThatPushesIt) {
+TEST(Contact, AMovingObstacleHittingAHoveringVehicleIsACollisionThatPushesItAtTheMoversSpeed) {
   CustomEpisode ep = emptyCorridor(Eigen::Vector3d(10.0, 0.0, 1.5));
   MovingObstacle mover;
   mover.x_m = 10.0;
@@ -124,21 +124,35 @@ TEST(Contact, AMovingObstacleHittingAHoveringVehicleIsACollisionThatPushesIt) {
   SimConfig config;
   config.world.moving_obstacle_speed_mps = 1.0;
   Simulator sim(config);
-  sim.reset(ep, 37);
-  int events = 0, first_contact = -1;
-  double max_speed = 0.0;
-  for (int k = 0; k < 120; ++k) {  // a full sweep takes at most 5.2 s at 1 m/s
+  // The first episode seed whose mover starts well below the vehicle and moving up.
+  uint64_t seed = 0;
+  for (;; ++seed) {
+    ASSERT_LT(seed, 200u);
+    sim.reset(ep, seed);
+    const double y0 = sim.moverPositions_m()[0].y();
+    sim.step();
+    if (y0 < -0.8 && sim.moverPositions_m()[0].y() > y0) break;
+  }
+  sim.reset(ep, seed);
+  int first_contact = -1, events = 0;
+  double max_penetration = 0.0, pushed_speed = 0.0;
+  for (int k = 0; k < 60; ++k) {
     sim.setSetpoint(Setpoint{});
     const StepInfo& info = sim.step();
+    ASSERT_FALSE(info.done());
     events += info.collided;
+    const Eigen::Vector2d gap = sim.state().position_m.head<2>() - sim.moverPositions_m()[0];
+    max_penetration = std::max(max_penetration, 0.6 - gap.norm());
     if (info.in_contact && first_contact < 0) first_contact = k;
-    if (first_contact >= 0) max_speed = std::max(max_speed, worldVelocity(sim.state()).norm());
-    if (info.done() || (first_contact >= 0 && k > first_contact + 5)) break;
+    if (first_contact >= 0 && k == first_contact + 4) {
+      pushed_speed = worldVelocity(sim.state()).y();
+      break;
+    }
   }
-  ASSERT_GE(first_contact, 0);
+  ASSERT_GT(first_contact, 0);
   EXPECT_GE(events, 1);
-  EXPECT_GT(max_speed, 0.3);  // the kinematic mover's velocity reached the vehicle
-  EXPECT_TRUE(sim.state().position_m.allFinite());
+  EXPECT_LT(max_penetration, 0.005);      // the mover's velocity is in the contact, not only ERP
+  EXPECT_NEAR(pushed_speed, 1.0, 0.15);   // the vehicle is carried along at the mover's speed
 }
 
 }  // namespace

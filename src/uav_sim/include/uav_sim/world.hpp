@@ -1,5 +1,5 @@
 // The ODE world of one episode: gravity, the corridor (floor plane, two side walls, open roof
-// and open ends), the layout's static obstacles and its kinematic movers. The vehicle's geom is
+// and open ends), the layout's static obstacles and its moving obstacles. The vehicle's geom is
 // kept outside space() so that lidar rays cast against space() never see the vehicle itself.
 #pragma once
 
@@ -42,8 +42,9 @@ class World {
   Eigen::Vector2d moverPosition_m(int i) const;
 
  private:
+  // Movers are body-less geoms placed by advanceMovers(): ODE kinematic bodies cost more than
+  // the rest of the physics (islands, integration); the contact gets their velocity instead.
   struct Mover {
-    dBodyID body = nullptr;
     dGeomID geom = nullptr;
     double y_m = 0.0;
     double vy_mps = 0.0;

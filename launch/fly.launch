@@ -1,6 +1,6 @@
 <!-- `make fly`: the simulator in real time and the scripted waypoint pilot, which prints each
      episode's outcome and ends the launch after `episodes` episodes (0 = fly forever).
-     roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] -->
+     roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] [mode:=realtime] -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- episodes to fly before shutting down; 0 = forever -->
@@ -9,12 +9,14 @@
   <arg name="layout" default="0"/>
   <arg name="layouts" default="[$(arg layout)]"/>
   <arg name="seed" default="1"/>
+  <!-- realtime (make fly) or lockstep: the same flight as fast as the pilot answers -->
+  <arg name="mode" default="realtime"/>
   <!-- pilot's forward speed in free space [m/s] -->
   <arg name="cruise_mps" default="2.0"/>
 
   <include file="$(dirname)/sim.launch">
     <arg name="ns" value="$(arg ns)"/>
-    <arg name="mode" value="realtime"/>
+    <arg name="mode" value="$(arg mode)"/>
     <arg name="layouts" value="$(arg layouts)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output" value="log"/>

@@ -10,8 +10,8 @@ cd "${ROOT}"
 EPISODES="${EPISODES:-3}"
 LAYOUTS="${LAYOUTS:-[0]}"
 SEED="${SEED:-1}"
-if [ ! -x "${ROOT}/catkin_ws/devel/lib/uav_sim/uav_sim_node" ]; then
-  echo "fly: catkin_ws/devel/lib/uav_sim/uav_sim_node missing: run make build" >&2
+if [ -z "$(catkin_find --first-only uav_sim uav_sim_node 2>/dev/null)" ]; then
+  echo "fly: uav_sim_node not built: run make build" >&2
   exit 1
 fi
 PORT="$("${PYTHON}" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"

@@ -8,6 +8,7 @@ Params: ~episodes (stop after this many finished episodes; 0 = forever), ~cruise
 """
 import math
 import sys
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -22,13 +23,13 @@ from uav_nav_msgs.msg import EpisodeStep
 @dataclass
 class PilotConfig:
     cruise_mps: float = 2.0          # forward speed in free space (the action limit is 3 m/s)
-    lookahead_m: float = 3.0         # waypoint distance ahead along the corridor
-    clearance_m: float = 1.2         # a direction is free if nothing is closer along it
-    sector_half_width_rad: float = math.radians(20.0)  # beams considered around a direction
-    repulse_within_m: float = 0.8    # push away from anything this close
-    repulse_gain: float = 0.6
+    lookahead_m: float = 3.0         # waypoint distance ahead along the line to the goal
+    tube_half_width_m: float = 0.5   # vehicle radius 0.3 m + margin: a direction must keep this free
+    free_enough_m: float = 2.5       # a direction this free is as good as an open one
+    turn_penalty: float = 1.0        # per rad away from the previous direction (hysteresis)
+    stop_distance_m: float = 0.6     # free distance at which forward speed reaches zero
     k_altitude: float = 1.0          # vz = k * altitude error
-    k_yaw: float = 1.0               # hold the heading along +x
+    k_yaw: float = 1.5               # yaw rate = k * bearing of the chosen direction
     max_vx_mps: float = 3.0
     max_vy_mps: float = 1.0
     max_vz_mps: float = 1.0
@@ -39,30 +40,30 @@ def yaw_of(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
-def choose_velocity(cfg: PilotConfig, ranges: np.ndarray, angles: np.ndarray,
-                    goal_body: np.ndarray) -> Tuple[float, float]:
-    """Horizontal velocity (vx, vy) in base_stabilized: head for the free direction closest to the
-    goal's bearing, slow down when the best gap is tight, and push off very close returns."""
-    r = np.where(np.isposinf(ranges) | np.isnan(ranges), 5.0, ranges)
-    r = np.where(np.isneginf(r), 0.0, r)
-    goal_bearing = math.atan2(goal_body[1], goal_body[0])
-    candidates = np.radians(np.arange(-90.0, 91.0, 5.0))
-    best, best_score, best_clear = 0.0, -np.inf, 0.0
-    for theta in candidates:
-        diff = np.abs(np.angle(np.exp(1j * (angles - theta))))
-        clear = float(r[diff <= cfg.sector_half_width_rad].min())
-        score = math.cos(theta - goal_bearing) + (0.0 if clear >= cfg.clearance_m else -10.0 + clear)
-        if score > best_score:
-            best, best_score, best_clear = theta, score, clear
-    speed = cfg.cruise_mps * min(1.0, max(0.2, (best_clear - 0.4) / cfg.clearance_m))
-    speed = min(speed, max(0.3, float(np.linalg.norm(goal_body[:2]))))  # slow down at the goal
-    v = speed * np.array([math.cos(best), math.sin(best)])
-    close = r < cfg.repulse_within_m
-    if close.any():
-        push = -(cfg.repulse_within_m - r[close])[:, None] * np.stack(
-            [np.cos(angles[close]), np.sin(angles[close])], axis=1)
-        v += cfg.repulse_gain * push.sum(axis=0)
-    return float(v[0]), float(v[1])
+def free_distances(points: np.ndarray, directions: np.ndarray, half_width_m: float, max_m: float) -> np.ndarray:
+    """For each direction (unit vectors, D x 2), how far a tube of the given half-width reaches
+    before it meets one of the lidar points (N x 2, body frame)."""
+    along = directions @ points.T                                   # D x N
+    across = np.abs(directions[:, 0:1] * points[:, 1] - directions[:, 1:2] * points[:, 0])
+    blocking = (along > 0.0) & (across < half_width_m)
+    reach = np.where(blocking, along - np.sqrt(np.maximum(half_width_m ** 2 - across ** 2, 0.0)), max_m)
+    return np.clip(reach.min(axis=1), 0.0, max_m)
+
+
+def choose_direction(cfg: PilotConfig, ranges: np.ndarray, angles: np.ndarray, goal_bearing: float,
+                     previous: float) -> Tuple[float, float]:
+    """(bearing, free distance) of the direction to fly in base_stabilized: the one closest to the
+    goal's bearing among those whose tube is free enough, else the freest one."""
+    hit = np.isfinite(ranges)
+    points = np.stack([ranges[hit] * np.cos(angles[hit]), ranges[hit] * np.sin(angles[hit])], axis=1)
+    candidates = np.radians(np.arange(-180.0, 180.0, 5.0))
+    dirs = np.stack([np.cos(candidates), np.sin(candidates)], axis=1)
+    free = free_distances(points, dirs, cfg.tube_half_width_m, 5.0)
+    off_goal = np.abs(np.angle(np.exp(1j * (candidates - goal_bearing))))
+    turn = np.abs(np.angle(np.exp(1j * (candidates - previous))))
+    score = np.minimum(free, cfg.free_enough_m) * 2.0 - off_goal - cfg.turn_penalty * turn
+    best = int(np.argmax(score))
+    return float(candidates[best]), float(free[best])
 
 
 class WaypointPilot:
@@ -71,9 +72,11 @@ class WaypointPilot:
         self.episodes_wanted = episodes
         self.finished = 0
         self.odom: Optional[Odometry] = None
+        self.positions: "OrderedDict[int, Tuple[float, float, float]]" = OrderedDict()  # by stamp
         self.goal: Optional[np.ndarray] = None
         self.episode_id: Optional[int] = None
         self.episode_return = 0.0
+        self.previous_heading = 0.0  # direction chosen last, in odom
         self.pub = rospy.Publisher("mavros/setpoint_velocity/cmd_vel", TwistStamped, queue_size=10)
         rospy.Subscriber("mavros/local_position/odom", Odometry, self.on_odom, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber("episode", EpisodeStep, self.on_episode, queue_size=100, tcp_nodelay=True)
@@ -81,6 +84,10 @@ class WaypointPilot:
 
     def on_odom(self, msg: Odometry) -> None:
         self.odom = msg
+        p = msg.pose.pose.position
+        self.positions[msg.header.stamp.to_nsec()] = (p.x, p.y, p.z)
+        while len(self.positions) > 100:
+            self.positions.popitem(last=False)
 
     def on_episode(self, msg: EpisodeStep) -> None:
         if msg.episode_id != self.episode_id:
@@ -99,8 +106,14 @@ class WaypointPilot:
         else:
             outcome = "timeout"
         self.finished += 1
+        # rospy runs each subscription in its own thread: find the odometry of this very step.
+        p = self.positions.get(msg.header.stamp.to_nsec())
+        if p is None and self.odom is not None:
+            q = self.odom.pose.pose.position
+            p = (q.x, q.y, q.z)
+        where = f", ended at ({p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}) m" if p is not None else ""
         print(f"episode {msg.episode_id} layout {msg.layout_id}: {outcome} after {msg.step} steps, "
-              f"return {self.episode_return:.1f}", flush=True)
+              f"return {self.episode_return:.1f}{where}", flush=True)
         if self.episodes_wanted and self.finished >= self.episodes_wanted:
             rospy.signal_shutdown(f"{self.finished} episodes flown")
 
@@ -120,7 +133,15 @@ class WaypointPilot:
         goal_body = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
         ranges = np.asarray(scan.ranges, dtype=np.float64)
         angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
-        vx, vy = choose_velocity(self.cfg, ranges, angles, goal_body)
+        goal_bearing = math.atan2(goal_body[1], goal_body[0])
+        previous = self.previous_heading - yaw
+        bearing, free = choose_direction(self.cfg, ranges, angles, goal_bearing, previous)
+        self.previous_heading = yaw + bearing
+        speed = min(self.cfg.cruise_mps, max(0.0, free - self.cfg.stop_distance_m),
+                    float(np.linalg.norm(goal_body)))  # slow down at the goal and before walls
+        # Face the direction of travel (vy is limited to 1 m/s) and fly forward once roughly aligned.
+        vx = speed * math.cos(bearing) * max(0.0, math.cos(bearing))
+        vy = speed * math.sin(bearing)
 
         cmd = TwistStamped()
         cmd.header.stamp = scan.header.stamp  # answers this scan (lockstep-compatible)
@@ -129,7 +150,7 @@ class WaypointPilot:
         cmd.twist.linear.x = float(np.clip(vx, -self.cfg.max_vx_mps, self.cfg.max_vx_mps))
         cmd.twist.linear.y = float(np.clip(vy, -self.cfg.max_vy_mps, self.cfg.max_vy_mps))
         cmd.twist.linear.z = float(np.clip(self.cfg.k_altitude * to_goal[2], -self.cfg.max_vz_mps, self.cfg.max_vz_mps))
-        cmd.twist.angular.z = float(np.clip(-self.cfg.k_yaw * yaw, -self.cfg.max_wz_radps, self.cfg.max_wz_radps))
+        cmd.twist.angular.z = float(np.clip(self.cfg.k_yaw * bearing, -self.cfg.max_wz_radps, self.cfg.max_wz_radps))
         self.pub.publish(cmd)
 
 

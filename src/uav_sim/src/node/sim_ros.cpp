@@ -127,8 +127,6 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
            static_cast<unsigned long long>(sim_->episode().seed));
 }
 
-SimRos::~SimRos() { logCounters("at shutdown"); }
-
 std::string SimRos::frame(const std::string& name) const {
   return params_.frame_prefix.empty() ? name : params_.frame_prefix + "/" + name;
 }

@@ -50,9 +50,9 @@ class SimRos {
   // nh: the vehicle namespace (topics); pnh: private parameters. Throws std::exception on a
   // bad parameter or a core that refuses the configuration.
   SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh);
-  ~SimRos();
 
   const SimCounters& counters() const { return counters_; }
+  void logCounters(const char* when) const;
 
  private:
   // One control tick: integrate a step, or start the next episode after a finished one.
@@ -73,7 +73,6 @@ class SimRos {
                       uav_nav_msgs::ResetEpisode::Response& res);
   void onRepublish(const ros::WallTimerEvent& event);
   void onStatus(const ros::WallTimerEvent& event);
-  void logCounters(const char* when) const;
 
   ros::NodeHandle nh_;
   NodeParams params_;

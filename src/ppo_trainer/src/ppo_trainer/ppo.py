@@ -144,33 +144,23 @@ class _Piece:
 
 
 def _pack(pieces: List[_Piece], seq_len: int, pack: bool) -> List[List[_Piece]]:
-    """Rows of at most seq_len steps. With pack, first-fit decreasing: a piece that starts a
-    memory (an episode's first step) may follow others in a row, since the model resets its
-    LSTM state and attention there; a piece that continues a memory must open its row."""
+    """Rows of at most seq_len steps. A piece that continues a memory (stored LSTM state,
+    context) must open its row; with pack, pieces that start a memory (an episode's first
+    step) then fill the rows' free space first-fit decreasing, since the model resets its LSTM
+    state and separates attention there."""
     if not pack:
         return [[p] for p in pieces]
-    rows: List[List[_Piece]] = []
-    room: List[int] = []
-    for p in sorted(pieces, key=lambda p: (not p.starts_memory, -p.n)):
-        if p.starts_memory:
-            for i, free in enumerate(room):
-                if free >= p.n:
-                    rows[i].append(p)
-                    room[i] -= p.n
-                    break
-            else:
-                rows.append([p])
-                room.append(seq_len - p.n)
+    rows = [[p] for p in pieces if not p.starts_memory]
+    room = [seq_len - r[0].n for r in rows]
+    for p in sorted((p for p in pieces if p.starts_memory), key=lambda p: -p.n):
+        for i, free in enumerate(room):
+            if free >= p.n:
+                rows[i].append(p)
+                room[i] -= p.n
+                break
         else:
-            # fresh-start pieces were placed first; this one goes to the front of a row with room
-            for i, free in enumerate(room):
-                if free >= p.n and rows[i][0].starts_memory:
-                    rows[i].insert(0, p)
-                    room[i] -= p.n
-                    break
-            else:
-                rows.append([p])
-                room.append(seq_len - p.n)
+            rows.append([p])
+            room.append(seq_len - p.n)
     return rows
 
 

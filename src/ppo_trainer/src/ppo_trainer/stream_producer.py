@@ -381,7 +381,9 @@ def main(argv: Optional[List[str]] = None) -> int:
                              args.envs, args.seed, args.run_id)
     stop = threading.Event()
     if args.duration_s is not None:
-        threading.Timer(args.duration_s, stop.set).start()
+        timer = threading.Timer(args.duration_s, stop.set)
+        timer.daemon = True
+        timer.start()
     try:
         prod.run(stop, args.max_steps)
     except KeyboardInterrupt:

@@ -55,3 +55,31 @@ endif()
 # ---- uav_sim_node: thin roscpp wrapper --------------------------------------------------------
 # (node sources are added by the node section below)
 
+# ---- uav_sim_node section (node, lockstep bench client, rostests) ---------------------------
+add_library(uav_sim_ros src/node/sim_ros.cpp src/node/param_adapter.cpp)
+target_include_directories(uav_sim_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
+target_link_libraries(uav_sim_ros PUBLIC uav_sim_core ${catkin_LIBRARIES})
+add_dependencies(uav_sim_ros ${catkin_EXPORTED_TARGETS})
+
+add_executable(uav_sim_node src/node/uav_sim_node.cpp)
+target_link_libraries(uav_sim_node uav_sim_ros)
+
+add_executable(bench_lockstep_client bench/bench_lockstep_client.cpp)
+target_include_directories(bench_lockstep_client PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(bench_lockstep_client ${catkin_LIBRARIES})
+add_dependencies(bench_lockstep_client ${catkin_EXPORTED_TARGETS})
+
+catkin_install_python(PROGRAMS scripts/waypoint_pilot.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(rostest_param_adapter test/param_adapter.test test/rostest_param_adapter.cpp)
+  target_link_libraries(rostest_param_adapter uav_sim_ros)
+  add_rostest(test/scan_rate.test)
+  add_rostest(test/frames.test)
+  add_rostest(test/reset_episode.test)
+  add_rostest(test/lockstep.test)
+  add_rostest(test/bad_setpoints.test)
+  add_rostest(test/two_vehicles.test)
+endif()

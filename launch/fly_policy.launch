@@ -1,7 +1,6 @@
 <!-- The simulator in real time flown by a policy (deterministic, enabled from the start).
      roslaunch launch/fly_policy.launch weights:=/path/to/policy.uavw [layout:=0] [seed:=1] [ns:=uav0]
-     A random policy to try it with:
-       $PYTHON -m ppo_trainer.export --variant dual --fusion gate --init fresh --seed 0 --out /tmp/p.uavw -->
+     (docs/policy_node.md shows how to export an untrained policy to try it with) -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- weight file to fly (docs/weight_format.md) -->

@@ -19,7 +19,9 @@ shopt -s nullglob
 for t in "${ROOT}"/test/*.test; do
   name="$(basename "${t}" .test)"
   echo "-- rostest ${name}"
-  rostest --results-filename="integration_${name}.xml" --results-base-dir="${RESULTS}/integration" "${t}" \
+  # test/ is in no package, so rostest is told a name and directory for its results.
+  rostest --package=integration --pkgdir="${ROOT}/test" \
+    --results-filename="integration_${name}.xml" --results-base-dir="${RESULTS}/integration" "${t}" \
     > "${RESULTS}/integration/${name}.log" 2>&1 || { status=1; tail -40 "${RESULTS}/integration/${name}.log"; }
 done
 

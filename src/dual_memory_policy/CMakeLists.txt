@@ -116,3 +116,34 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_policy_allocation dual_memory_policy_test_data)
 endif()
 
+
+# ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
+add_library(dual_memory_policy_ros
+  src/node/node_logic.cpp
+  src/node/policy_params.cpp
+  src/node/policy_ros.cpp)
+target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
+target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core ${catkin_LIBRARIES})
+add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS})
+
+add_executable(policy_node src/node/policy_node.cpp)
+target_link_libraries(policy_node dual_memory_policy_ros)
+install(TARGETS policy_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # node_logic has no ROS headers; this gtest needs no master.
+  catkin_add_gtest(test_node_logic test/test_node_logic.cpp src/node/node_logic.cpp)
+  target_include_directories(test_node_logic PRIVATE src/node)
+  target_link_libraries(test_node_logic dual_memory_policy_core gtest_main)
+  # The cross-package rostests of policy_node live in the repository's top-level test/ and are
+  # run by scripts/run_tests.sh with `rostest <file>` (not add_rostest: that would run them twice).
+  # Their check nodes and weight exporter get devel-space relays here, so that the .test files
+  # can name them as pkg="dual_memory_policy" nodes and they run with this build's Python.
+  catkin_install_python(PROGRAMS
+    ../../test/export_test_weights.py
+    ../../test/check_setpoint_format.py
+    ../../test/check_policy_safety.py
+    ../../test/check_policy_reload.py
+    DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()

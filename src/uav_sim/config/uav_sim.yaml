@@ -8,6 +8,7 @@ layouts: [0]            # episodes cycle through these layout ids (0..5 static, 
 seed: 1                 # first seed of the node's sequence (seed, seed + 1, ...); >= 1
 auto_reset: true        # the control step after an episode's end starts the next episode
 # frame_prefix: uav0    # default: the node's namespace without the leading slash
+# vehicles: [uav0, uav1] # several vehicles in this process (lockstep: one shared clock); default one
 status_period_s: 10.0   # wall-clock period of the counters log line
 
 # --- simulator core (uav_sim::SimConfig) ---------------------------------------------------------

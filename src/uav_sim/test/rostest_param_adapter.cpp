@@ -70,6 +70,7 @@ TEST(ParamAdapter, test_yaml_node_params_are_the_builtin_defaults) {
   EXPECT_EQ(p.seed, d.seed);
   EXPECT_EQ(p.auto_reset, d.auto_reset);
   EXPECT_EQ(p.status_period_s, d.status_period_s);
+  EXPECT_TRUE(p.vehicles.empty());
 }
 
 TEST(ParamAdapter, test_empty_namespace_gives_defaults) {
@@ -140,6 +141,10 @@ TEST(ParamAdapter, test_bad_values_are_refused_naming_the_parameter) {
   ros::NodeHandle layout_nh("/bad_layout");
   layout_nh.setParam("layouts", std::vector<int>{0, 50});
   expectRefused([&] { readNodeParams(layout_nh); }, "layouts");
+
+  ros::NodeHandle fleet_nh("/bad_fleet");
+  fleet_nh.setParam("vehicles", std::vector<std::string>{"uav0", "uav0"});
+  expectRefused([&] { readNodeParams(fleet_nh); }, "vehicles");
 
   ros::NodeHandle seed_nh("/bad_seed");
   seed_nh.setParam("seed", 0);

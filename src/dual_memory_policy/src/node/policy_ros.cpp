@@ -2,6 +2,8 @@
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

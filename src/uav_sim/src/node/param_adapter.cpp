@@ -95,8 +95,8 @@ void forEachField(SimConfig& c, Visitor&& visit) {
 }
 
 // Parameters that are not numbers in SimConfig, read apart from forEachField.
-const char* const kOtherParamNames[] = {"lidar/caster", "mode", "layouts", "seed", "auto_reset",
-                                        "frame_prefix", "status_period_s"};
+const char* const kOtherParamNames[] = {"lidar/caster", "mode",         "layouts",        "seed",
+                                        "auto_reset",   "frame_prefix", "status_period_s", "vehicles"};
 
 [[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name, const char* what) {
   throw std::invalid_argument("parameter " + pnh.resolveName(name) + ": " + what);
@@ -188,6 +188,13 @@ NodeParams readNodeParams(const ros::NodeHandle& pnh) {
   }
   if (pnh.hasParam("frame_prefix") && !pnh.getParam("frame_prefix", p.frame_prefix)) {
     badParam(pnh, "frame_prefix", "expected a string");
+  }
+  if (pnh.hasParam("vehicles")) {
+    if (!pnh.getParam("vehicles", p.vehicles)) badParam(pnh, "vehicles", "expected a list of namespaces");
+    std::set<std::string> seen;
+    for (const std::string& name : p.vehicles) {
+      if (name.empty() || !seen.insert(name).second) badParam(pnh, "vehicles", "names must be non-empty and unique");
+    }
   }
   if (pnh.hasParam("status_period_s")) {
     if (!pnh.getParam("status_period_s", p.status_period_s)) {

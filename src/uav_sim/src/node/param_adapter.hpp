@@ -22,6 +22,9 @@ struct NodeParams {
   uint64_t seed = 1;             // first seed of the node's own sequence (seed, seed + 1, ...)
   bool auto_reset = true;
   std::string frame_prefix;      // empty: the node's namespace without the leading slash
+  // Several vehicles in this process (one Simulator each), as namespaces relative to the node's;
+  // empty: one vehicle in the node's namespace. Their frames carry the resolved namespace.
+  std::vector<std::string> vehicles;
   double status_period_s = 10.0; // wall-clock period of the counters log line
 };
 

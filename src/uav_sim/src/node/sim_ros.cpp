@@ -46,6 +46,11 @@ geometry_msgs::TransformStamped identityTransform(const std::string& parent, con
   return t;
 }
 
+std::string withoutLeadingSlash(std::string name) {
+  while (!name.empty() && name.front() == '/') name.erase(0, 1);
+  return name;
+}
+
 }  // namespace
 
 bool WallThrottle::ready() {
@@ -55,256 +60,348 @@ bool WallThrottle::ready() {
   return true;
 }
 
+// One simulated vehicle: its core, topics, service, reusable messages and lockstep state.
+struct SimRos::Vehicle {
+  std::string name;  // namespace without the leading slash, for log lines
+  ros::NodeHandle nh;
+  std::unique_ptr<Simulator> sim;
+  std::string odom_frame, base_link_frame, base_stabilized_frame, laser_frame;
+
+  // Vehicle i of N uses layouts[(i + k) % size] and seeds seed + i + k * N for episode k.
+  size_t next_layout_index = 0;
+  uint64_t next_seed = 0;
+  uint64_t seed_stride = 1;
+  int current_layout = 0;
+
+  ros::Time last_answered_stamp;       // lockstep: stamp of the observation answered last
+  bool answered = false;               // lockstep: the latest observation got its setpoint
+  bool awaiting_first_answer = false;  // lockstep: re-publish until answered
+  bool pending_publish = false;        // a service reset waits for the next tick to publish step 0
+  bool was_holding = false;
+
+  sensor_msgs::LaserScan scan_msg;
+  nav_msgs::Odometry odom_msg;
+  uav_nav_msgs::EpisodeStep episode_msg;
+  std::vector<geometry_msgs::TransformStamped> tf_msgs;
+
+  ros::Publisher scan_pub, odom_pub, episode_pub;
+  ros::Subscriber setpoint_sub, setpoint_unstamped_sub;
+  ros::ServiceServer reset_srv;
+
+  SimCounters counters;
+  WallThrottle reject_throttle{2.0};
+  WallThrottle hold_throttle{2.0};
+
+  std::string frame(const std::string& prefix, const std::string& leaf) const {
+    return prefix.empty() ? leaf : prefix + "/" + leaf;
+  }
+  int nextLayout(const std::vector<int>& layouts) { return layouts[next_layout_index++ % layouts.size()]; }
+  uint64_t nextSeed() {
+    const uint64_t s = next_seed;
+    next_seed += seed_stride;
+    return s;
+  }
+  // Lockstep: a done vehicle without auto reset waits for reset_episode and holds nobody up.
+  bool idle(bool auto_reset) const { return !pending_publish && !auto_reset && sim->lastStep().done(); }
+  bool ready() const { return answered || pending_publish; }
+};
+
 SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
-    : nh_(nh),
-      params_(readNodeParams(pnh)),
-      sim_(std::make_unique<Simulator>(readSimConfig(pnh))),
-      next_seed_(params_.seed),
-      period_ns_(std::llround(1e9 / sim_->config().control_rate_hz)) {
+    : params_(readNodeParams(pnh)),
+      config_(readSimConfig(pnh)),
+      period_ns_(std::llround(1e9 / config_.control_rate_hz)) {
   for (const std::string& name : unknownParams(pnh)) {
     ROS_WARN("uav_sim: unknown parameter %s/%s ignored", pnh.getNamespace().c_str(), name.c_str());
   }
-  std::string prefix = params_.frame_prefix;
-  if (!pnh.hasParam("frame_prefix")) {
-    prefix = nh_.getNamespace();
-    while (!prefix.empty() && prefix.front() == '/') prefix.erase(0, 1);
+  const bool lockstep = params_.mode == SimMode::kLockstep;
+  const bool fleet = !params_.vehicles.empty();
+  const std::vector<std::string> names = fleet ? params_.vehicles : std::vector<std::string>{""};
+  std::vector<geometry_msgs::TransformStamped> statics;
+
+  for (size_t i = 0; i < names.size(); ++i) {
+    auto v = std::make_unique<Vehicle>();
+    Vehicle& r = *v;
+    r.nh = fleet ? ros::NodeHandle(nh, names[i]) : nh;
+    r.name = withoutLeadingSlash(r.nh.getNamespace());
+    const std::string prefix =
+        (!fleet && pnh.hasParam("frame_prefix")) ? params_.frame_prefix : r.name;
+    r.odom_frame = r.frame(prefix, "odom");
+    r.base_link_frame = r.frame(prefix, "base_link");
+    r.base_stabilized_frame = r.frame(prefix, "base_stabilized");
+    r.laser_frame = r.frame(prefix, "laser");
+    r.sim = std::make_unique<Simulator>(config_);
+    r.next_layout_index = i;
+    r.next_seed = params_.seed + i;
+    r.seed_stride = names.size();
+
+    const LidarScan& scan = r.sim->scan();
+    r.scan_msg.header.frame_id = r.laser_frame;
+    r.scan_msg.angle_min = static_cast<float>(scan.angle_min_rad);
+    r.scan_msg.angle_increment = static_cast<float>(scan.angle_increment_rad);
+    r.scan_msg.angle_max = static_cast<float>(scan.angle_min_rad + scan.angle_increment_rad * (kNumBeams - 1));
+    r.scan_msg.time_increment = 0.0f;  // all beams are cast at the same instant
+    r.scan_msg.scan_time = static_cast<float>(1.0 / config_.control_rate_hz);
+    r.scan_msg.range_min = static_cast<float>(scan.range_min_m);
+    r.scan_msg.range_max = static_cast<float>(scan.range_max_m);
+    r.scan_msg.ranges.resize(kNumBeams);
+    r.odom_msg.header.frame_id = r.odom_frame;
+    r.odom_msg.child_frame_id = r.base_link_frame;
+    r.episode_msg.header.frame_id = "map";
+    r.tf_msgs = {identityTransform(r.odom_frame, r.base_link_frame),
+                 identityTransform(r.odom_frame, r.base_stabilized_frame)};
+    // map and odom coincide in the simulator; the lidar sits at the body origin.
+    statics.push_back(identityTransform("map", r.odom_frame));
+    statics.push_back(identityTransform(r.base_link_frame, r.laser_frame));
+
+    Vehicle* vp = v.get();
+    r.scan_pub = r.nh.advertise<sensor_msgs::LaserScan>("scan", kQueueSize);
+    r.odom_pub = r.nh.advertise<nav_msgs::Odometry>("mavros/local_position/odom", kQueueSize);
+    r.episode_pub = r.nh.advertise<uav_nav_msgs::EpisodeStep>("episode", kQueueSize);
+    r.setpoint_sub = r.nh.subscribe<geometry_msgs::TwistStamped>(
+        "mavros/setpoint_velocity/cmd_vel", kQueueSize,
+        [this, vp](const geometry_msgs::TwistStamped::ConstPtr& msg) { onSetpointStamped(*vp, msg); },
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    if (!lockstep) {
+      r.setpoint_unstamped_sub = r.nh.subscribe<geometry_msgs::Twist>(
+          "mavros/setpoint_velocity/cmd_vel_unstamped", kQueueSize,
+          [this, vp](const geometry_msgs::Twist::ConstPtr& msg) { onSetpointUnstamped(*vp, msg); },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    }
+    r.reset_srv = r.nh.advertiseService<uav_nav_msgs::ResetEpisode::Request, uav_nav_msgs::ResetEpisode::Response>(
+        "reset_episode", [this, vp](uav_nav_msgs::ResetEpisode::Request& req,
+                                    uav_nav_msgs::ResetEpisode::Response& res) {
+          return onResetEpisode(*vp, req, res);
+        });
+    startEpisode(r, r.nextLayout(params_.layouts), r.nextSeed());
+    vehicles_.push_back(std::move(v));
   }
-  params_.frame_prefix = prefix;
-  odom_frame_ = frame("odom");
-  base_link_frame_ = frame("base_link");
-  base_stabilized_frame_ = frame("base_stabilized");
-  laser_frame_ = frame("laser");
+  static_broadcaster_.sendTransform(statics);
 
-  const LidarScan& scan = sim_->scan();
-  scan_msg_.header.frame_id = laser_frame_;
-  scan_msg_.angle_min = static_cast<float>(scan.angle_min_rad);
-  scan_msg_.angle_increment = static_cast<float>(scan.angle_increment_rad);
-  scan_msg_.angle_max = static_cast<float>(scan.angle_min_rad + scan.angle_increment_rad * (kNumBeams - 1));
-  scan_msg_.time_increment = 0.0f;  // all beams are cast at the same instant
-  scan_msg_.scan_time = static_cast<float>(1.0 / sim_->config().control_rate_hz);
-  scan_msg_.range_min = static_cast<float>(scan.range_min_m);
-  scan_msg_.range_max = static_cast<float>(scan.range_max_m);
-  scan_msg_.ranges.resize(kNumBeams);
-  odom_msg_.header.frame_id = odom_frame_;
-  odom_msg_.child_frame_id = base_link_frame_;
-  episode_msg_.header.frame_id = "map";
-  tf_msgs_ = {identityTransform(odom_frame_, base_link_frame_),
-              identityTransform(odom_frame_, base_stabilized_frame_)};
-
-  scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>("scan", kQueueSize);
-  odom_pub_ = nh_.advertise<nav_msgs::Odometry>("mavros/local_position/odom", kQueueSize);
-  episode_pub_ = nh_.advertise<uav_nav_msgs::EpisodeStep>("episode", kQueueSize);
-  setpoint_sub_ = nh_.subscribe("mavros/setpoint_velocity/cmd_vel", kQueueSize,
-                                &SimRos::onSetpointStamped, this, ros::TransportHints().tcpNoDelay());
-  reset_srv_ = nh_.advertiseService("reset_episode", &SimRos::onResetEpisode, this);
-  publishStaticTransforms();
-
-  startEpisode(params_.layouts[next_layout_index_++ % params_.layouts.size()], next_seed_++);
-  if (params_.mode == SimMode::kLockstep) {
+  if (lockstep) {
     clock_pub_ = ros::NodeHandle().advertise<rosgraph_msgs::Clock>("/clock", kQueueSize);
     // The first observation is stamped one period after 0: ros::Time(0) means "no time yet".
     clock_ns_ = period_ns_;
-    ros::Time stamp;
-    stamp.fromNSec(static_cast<uint64_t>(clock_ns_));
-    fillMessages(stamp);
-    publishMessages();
-    awaiting_first_answer_ = true;
-    republish_timer_ = nh_.createWallTimer(ros::WallDuration(kRepublishPeriod_s), &SimRos::onRepublish, this);
+    latest_stamp_ = clockStamp();
+    publishClock();
+    for (auto& v : vehicles_) {
+      fillMessages(*v, latest_stamp_);
+      publishMessages(*v, true);
+      v->awaiting_first_answer = true;
+    }
+    republish_timer_ = nh.createWallTimer(ros::WallDuration(kRepublishPeriod_s), &SimRos::onRepublish, this);
   } else {
-    setpoint_unstamped_sub_ = nh_.subscribe("mavros/setpoint_velocity/cmd_vel_unstamped", kQueueSize,
-                                            &SimRos::onSetpointUnstamped, this,
-                                            ros::TransportHints().tcpNoDelay());
-    pending_publish_ = true;
-    tick_timer_ = nh_.createSteadyTimer(ros::WallDuration(1.0 / sim_->config().control_rate_hz),
-                                        &SimRos::onRealtimeTick, this);
+    for (auto& v : vehicles_) v->pending_publish = true;
+    tick_timer_ = nh.createSteadyTimer(ros::WallDuration(1.0 / config_.control_rate_hz),
+                                       &SimRos::onRealtimeTick, this);
   }
-  status_timer_ = nh_.createWallTimer(ros::WallDuration(params_.status_period_s), &SimRos::onStatus, this);
-  ROS_INFO("uav_sim: %s mode, %.0f Hz physics, %.0f Hz control, frames map -> %s -> {%s -> %s, %s}, "
-           "layout %d, seed %llu",
-           params_.mode == SimMode::kLockstep ? "lockstep" : "realtime", sim_->config().physics_rate_hz,
-           sim_->config().control_rate_hz, odom_frame_.c_str(), base_link_frame_.c_str(), laser_frame_.c_str(),
-           base_stabilized_frame_.c_str(), current_layout_,
-           static_cast<unsigned long long>(sim_->episode().seed));
+  status_timer_ = nh.createWallTimer(ros::WallDuration(params_.status_period_s), &SimRos::onStatus, this);
+  for (const auto& v : vehicles_) {
+    ROS_INFO("uav_sim: %s mode, %.0f Hz physics, %.0f Hz control, topics %s/..., frames map -> %s -> "
+             "{%s -> %s, %s}, layout %d, seed %llu",
+             lockstep ? "lockstep" : "realtime", config_.physics_rate_hz, config_.control_rate_hz,
+             v->nh.getNamespace().c_str(), v->odom_frame.c_str(), v->base_link_frame.c_str(),
+             v->laser_frame.c_str(), v->base_stabilized_frame.c_str(), v->current_layout,
+             static_cast<unsigned long long>(v->sim->episode().seed));
+  }
 }
 
-std::string SimRos::frame(const std::string& name) const {
-  return params_.frame_prefix.empty() ? name : params_.frame_prefix + "/" + name;
+SimRos::~SimRos() = default;
+
+ros::Time SimRos::clockStamp() const {
+  ros::Time stamp;
+  stamp.fromNSec(static_cast<uint64_t>(clock_ns_));
+  return stamp;
 }
 
-void SimRos::startEpisode(int layout_id, uint64_t seed) {
-  sim_->reset(layout_id, seed);
-  current_layout_ = layout_id;
-  was_holding_ = false;
-  episode_fresh_ = true;
-  ++counters_.resets;
+void SimRos::startEpisode(Vehicle& v, int layout_id, uint64_t seed) {
+  v.sim->reset(layout_id, seed);
+  v.current_layout = layout_id;
+  v.was_holding = false;
+  ++v.counters.resets;
 }
 
-bool SimRos::advance() {
-  if (sim_->lastStep().done()) {
+bool SimRos::advance(Vehicle& v) {
+  if (v.sim->lastStep().done()) {
     if (!params_.auto_reset) return false;
-    startEpisode(params_.layouts[next_layout_index_++ % params_.layouts.size()], next_seed_++);
+    startEpisode(v, v.nextLayout(params_.layouts), v.nextSeed());
     return true;
   }
-  sim_->step();
-  ++counters_.steps;
-  episode_fresh_ = true;
-  warnIfHolding();
+  v.sim->step();
+  ++v.counters.steps;
+  warnIfHolding(v);
   return true;
 }
 
-void SimRos::fillMessages(const ros::Time& stamp) {
-  latest_stamp_ = stamp;
-  const LidarScan& scan = sim_->scan();
-  scan_msg_.header.stamp = stamp;
-  std::copy(scan.ranges_m.begin(), scan.ranges_m.end(), scan_msg_.ranges.begin());
+void SimRos::fillMessages(Vehicle& v, const ros::Time& stamp) {
+  const LidarScan& scan = v.sim->scan();
+  v.scan_msg.header.stamp = stamp;
+  std::copy(scan.ranges_m.begin(), scan.ranges_m.end(), v.scan_msg.ranges.begin());
 
-  const VehicleState state = sim_->state();
-  odom_msg_.header.stamp = stamp;
-  toMsg(state.position_m, odom_msg_.pose.pose.position);
-  toMsg(state.orientation, odom_msg_.pose.pose.orientation);
-  toMsg(state.linear_velocity_body_mps, odom_msg_.twist.twist.linear);
-  toMsg(state.angular_velocity_body_radps, odom_msg_.twist.twist.angular);
+  const VehicleState state = v.sim->state();
+  v.odom_msg.header.stamp = stamp;
+  toMsg(state.position_m, v.odom_msg.pose.pose.position);
+  toMsg(state.orientation, v.odom_msg.pose.pose.orientation);
+  toMsg(state.linear_velocity_body_mps, v.odom_msg.twist.twist.linear);
+  toMsg(state.angular_velocity_body_radps, v.odom_msg.twist.twist.angular);
 
-  for (geometry_msgs::TransformStamped& t : tf_msgs_) {
+  for (geometry_msgs::TransformStamped& t : v.tf_msgs) {
     t.header.stamp = stamp;
     toMsg(state.position_m, t.transform.translation);
   }
-  toMsg(state.orientation, tf_msgs_[0].transform.rotation);
-  toMsg(yawOnly(yawOf(state.orientation)), tf_msgs_[1].transform.rotation);
+  toMsg(state.orientation, v.tf_msgs[0].transform.rotation);
+  toMsg(yawOnly(yawOf(state.orientation)), v.tf_msgs[1].transform.rotation);
 
-  const StepInfo& info = sim_->lastStep();
-  const EpisodeStart& episode = sim_->episode();
-  episode_msg_.header.stamp = stamp;
-  episode_msg_.episode_id = episode.episode_id;
-  episode_msg_.step = info.step;
-  episode_msg_.layout_id = episode.layout_id;
-  episode_msg_.reward = info.reward.total();
-  episode_msg_.reward_goal = info.reward.goal;
-  episode_msg_.reward_collision = info.reward.collision;
-  episode_msg_.reward_stability = info.reward.stability;
-  episode_msg_.reward_smoothness = info.reward.smoothness;
-  episode_msg_.reward_progress = info.reward.progress;
-  episode_msg_.collided = info.collided;
-  episode_msg_.crashed = info.crashed;
-  episode_msg_.reached_goal = info.reached_goal;
-  episode_msg_.out_of_bounds = info.out_of_bounds;
-  episode_msg_.terminated = info.terminated;
-  episode_msg_.truncated = info.truncated;
-  toMsg(episode.goal_m, episode_msg_.goal);
+  const StepInfo& info = v.sim->lastStep();
+  const EpisodeStart& episode = v.sim->episode();
+  uav_nav_msgs::EpisodeStep& e = v.episode_msg;
+  e.header.stamp = stamp;
+  e.episode_id = episode.episode_id;
+  e.step = info.step;
+  e.layout_id = episode.layout_id;
+  e.reward = info.reward.total();
+  e.reward_goal = info.reward.goal;
+  e.reward_collision = info.reward.collision;
+  e.reward_stability = info.reward.stability;
+  e.reward_smoothness = info.reward.smoothness;
+  e.reward_progress = info.reward.progress;
+  e.collided = info.collided;
+  e.crashed = info.crashed;
+  e.reached_goal = info.reached_goal;
+  e.out_of_bounds = info.out_of_bounds;
+  e.terminated = info.terminated;
+  e.truncated = info.truncated;
+  toMsg(episode.goal_m, e.goal);
 }
 
-// Order matters to consumers that react to the scan: clock first (so their ros::Time::now() has
-// reached the stamp), then tf, odometry and the episode step, and the scan last.
-void SimRos::publishMessages() {
-  if (params_.mode == SimMode::kLockstep) {
-    rosgraph_msgs::Clock clock;
-    clock.clock = latest_stamp_;
-    clock_pub_.publish(clock);
-  }
-  tf_broadcaster_.sendTransform(tf_msgs_);
-  odom_pub_.publish(odom_msg_);
-  if (episode_fresh_) episode_pub_.publish(episode_msg_);
-  scan_pub_.publish(scan_msg_);
+// Order matters to consumers that react to the scan: tf, odometry and the episode step first,
+// the scan last (and /clock, in lockstep, before all of them: see publishClock's callers).
+void SimRos::publishMessages(Vehicle& v, bool with_episode) {
+  tf_broadcaster_.sendTransform(v.tf_msgs);
+  v.odom_pub.publish(v.odom_msg);
+  if (with_episode) v.episode_pub.publish(v.episode_msg);
+  v.scan_pub.publish(v.scan_msg);
 }
 
-void SimRos::publishStaticTransforms() {
-  // map and odom coincide in the simulator; the lidar sits at the body origin.
-  static_broadcaster_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
-      identityTransform("map", odom_frame_), identityTransform(base_link_frame_, laser_frame_)});
+void SimRos::publishClock() {
+  rosgraph_msgs::Clock clock;
+  clock.clock = latest_stamp_;
+  clock_pub_.publish(clock);
 }
 
-void SimRos::applySetpoint(double vx, double vy, double vz, double wz) {
+void SimRos::applySetpoint(Vehicle& v, double vx, double vy, double vz, double wz) {
   Setpoint sp;
   sp.vx_mps = vx;
   sp.vy_mps = vy;
   sp.vz_mps = vz;
   sp.yaw_rate_radps = wz;
-  if (!sim_->setSetpoint(sp) && reject_throttle_.ready()) {
-    ROS_WARN("uav_sim: rejected setpoint (%g, %g, %g, %g): NaN/Inf or a component beyond %g; "
+  if (!v.sim->setSetpoint(sp) && v.reject_throttle.ready()) {
+    ROS_WARN("uav_sim %s: rejected setpoint (%g, %g, %g, %g): NaN/Inf or a component beyond %g; "
              "%llu rejected so far",
-             vx, vy, vz, wz, sim_->config().controller.absurd_setpoint_limit,
-             static_cast<unsigned long long>(sim_->rejectedSetpoints()));
+             v.name.c_str(), vx, vy, vz, wz, config_.controller.absurd_setpoint_limit,
+             static_cast<unsigned long long>(v.sim->rejectedSetpoints()));
   }
 }
 
-void SimRos::warnIfHolding() {
-  const bool holding = sim_->holdingPosition();
-  if (holding && !was_holding_) {
-    ++counters_.holds;
-    if (hold_throttle_.ready()) {
-      ROS_WARN("uav_sim: no valid setpoint for %.2f s: holding position (%llu timeouts so far)",
-               sim_->config().controller.setpoint_timeout_s,
-               static_cast<unsigned long long>(counters_.holds));
+void SimRos::warnIfHolding(Vehicle& v) {
+  const bool holding = v.sim->holdingPosition();
+  if (holding && !v.was_holding) {
+    ++v.counters.holds;
+    if (v.hold_throttle.ready()) {
+      ROS_WARN("uav_sim %s: no valid setpoint for %.2f s: holding position (%llu timeouts so far)",
+               v.name.c_str(), config_.controller.setpoint_timeout_s,
+               static_cast<unsigned long long>(v.counters.holds));
     }
   }
-  was_holding_ = holding;
+  v.was_holding = holding;
 }
 
 void SimRos::onRealtimeTick(const ros::SteadyTimerEvent&) {
-  if (pending_publish_) {
-    pending_publish_ = false;  // a service reset: publish its step 0 without stepping
-  } else if (!advance()) {
-    episode_fresh_ = false;    // episode over, no auto reset: the sensors keep publishing
+  latest_stamp_ = ros::Time::now();
+  for (auto& vp : vehicles_) {
+    Vehicle& v = *vp;
+    bool fresh = true;
+    if (v.pending_publish) {
+      v.pending_publish = false;  // a service reset: publish its step 0 without stepping
+    } else {
+      fresh = advance(v);         // false: episode over, no auto reset; the sensors keep publishing
+    }
+    fillMessages(v, latest_stamp_);
+    publishMessages(v, fresh);
   }
-  fillMessages(ros::Time::now());
-  publishMessages();
-  episode_fresh_ = false;
 }
 
-void SimRos::onSetpointStamped(const geometry_msgs::TwistStamped::ConstPtr& msg) {
-  const geometry_msgs::Vector3& v = msg->twist.linear;
+void SimRos::onSetpointStamped(Vehicle& v, const geometry_msgs::TwistStamped::ConstPtr& msg) {
+  const geometry_msgs::Vector3& lin = msg->twist.linear;
   if (params_.mode == SimMode::kRealtime) {
-    applySetpoint(v.x, v.y, v.z, msg->twist.angular.z);
+    applySetpoint(v, lin.x, lin.y, lin.z, msg->twist.angular.z);
     return;
   }
-  if (msg->header.stamp != latest_stamp_ || answered_) {
+  if (msg->header.stamp != latest_stamp_ || v.answered || v.pending_publish) {
     // A further answer to the scan answered last is a duplicate; any other stamp (older, zero,
-    // never published) is stale.
-    const bool duplicate = !last_answered_stamp_.isZero() && msg->header.stamp == last_answered_stamp_;
-    ++(duplicate ? counters_.duplicates : counters_.stale);
+    // never published, or the old episode's after a service reset) is stale.
+    const bool duplicate = !v.last_answered_stamp.isZero() && msg->header.stamp == v.last_answered_stamp;
+    ++(duplicate ? v.counters.duplicates : v.counters.stale);
     return;
   }
-  answered_ = true;
-  last_answered_stamp_ = latest_stamp_;
-  awaiting_first_answer_ = false;
-  ++counters_.answered;
+  v.answered = true;
+  v.awaiting_first_answer = false;
+  v.last_answered_stamp = latest_stamp_;
+  ++v.counters.answered;
   // After a terminal step the answer only triggers the reset; its action belongs to no episode.
-  if (!sim_->lastStep().done()) applySetpoint(v.x, v.y, v.z, msg->twist.angular.z);
-  if (!advance()) return;  // episode over and auto_reset off: wait for reset_episode
+  if (!v.sim->lastStep().done()) applySetpoint(v, lin.x, lin.y, lin.z, msg->twist.angular.z);
+  tryLockstepTick();
+}
+
+void SimRos::tryLockstepTick() {
+  bool any_active = false;
+  for (const auto& v : vehicles_) {
+    if (v->idle(params_.auto_reset)) continue;
+    if (!v->ready()) return;
+    any_active = true;
+  }
+  if (!any_active) return;  // every episode over and auto_reset off: wait for reset_episode
   clock_ns_ += period_ns_;
-  ros::Time stamp;
-  stamp.fromNSec(static_cast<uint64_t>(clock_ns_));
-  fillMessages(stamp);
-  answered_ = false;
-  publishMessages();
-  episode_fresh_ = false;
+  latest_stamp_ = clockStamp();
+  publishClock();
+  for (auto& vp : vehicles_) {
+    Vehicle& v = *vp;
+    if (v.idle(params_.auto_reset)) continue;
+    if (v.pending_publish) {
+      v.pending_publish = false;
+    } else {
+      advance(v);
+    }
+    fillMessages(v, latest_stamp_);
+    v.answered = false;
+    publishMessages(v, true);
+  }
 }
 
-void SimRos::onSetpointUnstamped(const geometry_msgs::Twist::ConstPtr& msg) {
-  applySetpoint(msg->linear.x, msg->linear.y, msg->linear.z, msg->angular.z);
+void SimRos::onSetpointUnstamped(Vehicle& v, const geometry_msgs::Twist::ConstPtr& msg) {
+  applySetpoint(v, msg->linear.x, msg->linear.y, msg->linear.z, msg->angular.z);
 }
 
-bool SimRos::onResetEpisode(uav_nav_msgs::ResetEpisode::Request& req,
+bool SimRos::onResetEpisode(Vehicle& v, uav_nav_msgs::ResetEpisode::Request& req,
                             uav_nav_msgs::ResetEpisode::Response& res) {
-  const int layout = req.layout_id < 0 ? current_layout_ : req.layout_id;
+  const int layout = req.layout_id < 0 ? v.current_layout : req.layout_id;
   if (!isValidLayout(layout)) {
     res.success = false;
     res.message = "invalid layout id " + std::to_string(layout) + " (valid: 0.." +
                   std::to_string(kFirstDynamicLayout + kNumStaticLayouts - 1) + " and >= " +
                   std::to_string(kFirstUnseenLayout) + ")";
-    ROS_WARN("uav_sim: reset_episode refused: %s", res.message.c_str());
+    ROS_WARN("uav_sim %s: reset_episode refused: %s", v.name.c_str(), res.message.c_str());
     return true;
   }
-  const uint64_t seed = req.seed == 0 ? next_seed_++ : req.seed;
+  const uint64_t seed = req.seed == 0 ? v.nextSeed() : req.seed;
   try {
-    startEpisode(layout, seed);
+    startEpisode(v, layout, seed);
   } catch (const std::exception& e) {
     res.success = false;
     res.message = e.what();
-    ROS_WARN("uav_sim: reset_episode failed: %s", e.what());
+    ROS_WARN("uav_sim %s: reset_episode failed: %s", v.name.c_str(), e.what());
     return true;
   }
-  const EpisodeStart& episode = sim_->episode();
+  const EpisodeStart& episode = v.sim->episode();
   res.success = true;
   res.message = "episode " + std::to_string(episode.episode_id) + ", layout " + std::to_string(layout) +
                 ", seed " + std::to_string(seed);
@@ -314,44 +411,45 @@ bool SimRos::onResetEpisode(uav_nav_msgs::ResetEpisode::Request& req,
   toMsg(yawOnly(episode.start_yaw_rad), res.start.orientation);
   toMsg(episode.goal_m, res.goal);
 
+  // Step 0 goes out with the next tick; in lockstep that tick comes at once unless other
+  // vehicles still owe an answer, and its fresh stamp keeps a late answer to the previous
+  // episode's scan from driving this one.
+  v.pending_publish = true;
   if (params_.mode == SimMode::kLockstep) {
-    // A fresh stamp, so a late answer to the previous episode's scan cannot drive this one.
-    clock_ns_ += period_ns_;
-    ros::Time stamp;
-    stamp.fromNSec(static_cast<uint64_t>(clock_ns_));
-    fillMessages(stamp);
-    answered_ = false;
-    awaiting_first_answer_ = true;
-    publishMessages();
-    episode_fresh_ = false;
-  } else {
-    pending_publish_ = true;
+    v.answered = false;
+    v.awaiting_first_answer = true;
+    tryLockstepTick();
   }
   return true;
 }
 
 void SimRos::onRepublish(const ros::WallTimerEvent&) {
-  if (!awaiting_first_answer_ || answered_) return;
-  ++counters_.republished;
-  const bool fresh = episode_fresh_;
-  episode_fresh_ = true;
-  publishMessages();
-  episode_fresh_ = fresh;
+  bool clock_sent = false;
+  for (auto& v : vehicles_) {
+    if (!v->awaiting_first_answer || v->answered || v->pending_publish) continue;
+    if (!clock_sent) {
+      publishClock();
+      clock_sent = true;
+    }
+    ++v->counters.republished;
+    publishMessages(*v, true);
+  }
 }
 
 void SimRos::onStatus(const ros::WallTimerEvent&) { logCounters("status"); }
 
 void SimRos::logCounters(const char* when) const {
-  ROS_INFO("uav_sim %s: %llu steps, %llu episodes, %llu answered, %llu duplicates, %llu stale, "
-           "%llu republished, %llu rejected setpoints, %llu timeout holds, sim time %.2f s",
-           when, static_cast<unsigned long long>(counters_.steps),
-           static_cast<unsigned long long>(counters_.resets),
-           static_cast<unsigned long long>(counters_.answered),
-           static_cast<unsigned long long>(counters_.duplicates),
-           static_cast<unsigned long long>(counters_.stale),
-           static_cast<unsigned long long>(counters_.republished),
-           static_cast<unsigned long long>(sim_->rejectedSetpoints()),
-           static_cast<unsigned long long>(counters_.holds), sim_->time_s());
+  for (const auto& v : vehicles_) {
+    const SimCounters& c = v->counters;
+    ROS_INFO("uav_sim %s %s: %llu steps, %llu episodes, %llu answered, %llu duplicates, %llu stale, "
+             "%llu republished, %llu rejected setpoints, %llu timeout holds, sim time %.2f s",
+             v->name.empty() ? "/" : v->name.c_str(), when, static_cast<unsigned long long>(c.steps),
+             static_cast<unsigned long long>(c.resets), static_cast<unsigned long long>(c.answered),
+             static_cast<unsigned long long>(c.duplicates), static_cast<unsigned long long>(c.stale),
+             static_cast<unsigned long long>(c.republished),
+             static_cast<unsigned long long>(v->sim->rejectedSetpoints()),
+             static_cast<unsigned long long>(c.holds), v->sim->time_s());
+  }
 }
 
 }  // namespace uav_sim

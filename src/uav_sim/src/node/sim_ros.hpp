@@ -1,6 +1,8 @@
-// SimRos: the roscpp wrapper of one uav_sim::Simulator (DESIGN 3, 4.1). It owns no physics: it
-// maps topics/services onto the core, stamps and publishes the core's observation, and in
-// lockstep mode owns /clock. Single-threaded: every callback runs in the node's ros::spin().
+// SimRos: the roscpp wrapper of uav_sim::Simulator (DESIGN 3, 4.1). It owns no physics: it maps
+// topics/services onto the core, stamps and publishes the core's observation, and in lockstep
+// mode owns /clock. Usually one vehicle in the node's namespace; with ~vehicles several vehicles
+// (one Simulator each) share the process and, in lockstep, the clock. Single-threaded: every
+// callback runs in the node's one spin loop.
 #pragma once
 
 #include "param_adapter.hpp"
@@ -38,7 +40,7 @@ class WallThrottle {
 struct SimCounters {
   uint64_t steps = 0;              // control steps integrated
   uint64_t resets = 0;             // episodes started (auto, service and the first)
-  uint64_t answered = 0;           // lockstep: setpoints that advanced the clock
+  uint64_t answered = 0;           // lockstep: setpoints that answered the latest scan
   uint64_t duplicates = 0;         // lockstep: further answers to the scan answered last
   uint64_t stale = 0;              // lockstep: any other stamp but the latest scan's
   uint64_t holds = 0;              // transitions into timeout hover
@@ -47,69 +49,51 @@ struct SimCounters {
 
 class SimRos {
  public:
-  // nh: the vehicle namespace (topics); pnh: private parameters. Throws std::exception on a
-  // bad parameter or a core that refuses the configuration.
+  // nh: the node's namespace (topics); pnh: private parameters. Throws std::exception on a bad
+  // parameter or a core that refuses the configuration.
   SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh);
+  ~SimRos();
 
-  const SimCounters& counters() const { return counters_; }
   void logCounters(const char* when) const;
 
  private:
-  // One control tick: integrate a step, or start the next episode after a finished one.
-  // Returns false if nothing changed (episode over and auto_reset off).
-  bool advance();
-  void startEpisode(int layout_id, uint64_t seed);
-  void fillMessages(const ros::Time& stamp);
-  void publishMessages();
-  void publishStaticTransforms();
-  void applySetpoint(double vx, double vy, double vz, double wz);
-  void warnIfHolding();
-  std::string frame(const std::string& name) const;
+  struct Vehicle;
+
+  // One control tick of a vehicle: integrate a step, or start the next episode after a finished
+  // one. Returns false if nothing changed (episode over and auto_reset off).
+  bool advance(Vehicle& v);
+  void startEpisode(Vehicle& v, int layout_id, uint64_t seed);
+  void fillMessages(Vehicle& v, const ros::Time& stamp);
+  void publishMessages(Vehicle& v, bool with_episode);
+  void publishClock();
+  void applySetpoint(Vehicle& v, double vx, double vy, double vz, double wz);
+  void warnIfHolding(Vehicle& v);
+  // Lockstep: advances the shared clock once every vehicle that takes part has answered.
+  void tryLockstepTick();
+  ros::Time clockStamp() const;
 
   void onRealtimeTick(const ros::SteadyTimerEvent& event);
-  void onSetpointStamped(const geometry_msgs::TwistStamped::ConstPtr& msg);
-  void onSetpointUnstamped(const geometry_msgs::Twist::ConstPtr& msg);
-  bool onResetEpisode(uav_nav_msgs::ResetEpisode::Request& req,
+  void onSetpointStamped(Vehicle& v, const geometry_msgs::TwistStamped::ConstPtr& msg);
+  void onSetpointUnstamped(Vehicle& v, const geometry_msgs::Twist::ConstPtr& msg);
+  bool onResetEpisode(Vehicle& v, uav_nav_msgs::ResetEpisode::Request& req,
                       uav_nav_msgs::ResetEpisode::Response& res);
   void onRepublish(const ros::WallTimerEvent& event);
   void onStatus(const ros::WallTimerEvent& event);
 
-  ros::NodeHandle nh_;
   NodeParams params_;
-  std::unique_ptr<Simulator> sim_;
-  std::string odom_frame_, base_link_frame_, base_stabilized_frame_, laser_frame_;
-
-  uint64_t next_seed_;
-  size_t next_layout_index_ = 0;
-  int current_layout_ = 0;
+  SimConfig config_;
+  std::vector<std::unique_ptr<Vehicle>> vehicles_;
 
   // Lockstep clock in integer nanoseconds so each step adds exactly one control period.
   int64_t period_ns_;
   int64_t clock_ns_ = 0;
-  ros::Time latest_stamp_;           // stamp of the observation last published
-  ros::Time last_answered_stamp_;    // lockstep: stamp of the observation answered last
-  bool answered_ = false;            // lockstep: the latest observation got its setpoint
-  bool awaiting_first_answer_ = false;
-  bool pending_publish_ = false;     // realtime: a service reset waits for the next tick
-  bool episode_fresh_ = false;       // the episode message describes a new step or reset
-  bool was_holding_ = false;
+  ros::Time latest_stamp_;  // stamp of the observations last published
 
-  sensor_msgs::LaserScan scan_msg_;
-  nav_msgs::Odometry odom_msg_;
-  uav_nav_msgs::EpisodeStep episode_msg_;
-  std::vector<geometry_msgs::TransformStamped> tf_msgs_;
-
-  ros::Publisher scan_pub_, odom_pub_, episode_pub_, clock_pub_;
-  ros::Subscriber setpoint_sub_, setpoint_unstamped_sub_;
-  ros::ServiceServer reset_srv_;
+  ros::Publisher clock_pub_;
   ros::SteadyTimer tick_timer_;
   ros::WallTimer republish_timer_, status_timer_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
-
-  SimCounters counters_;
-  WallThrottle reject_throttle_{2.0};
-  WallThrottle hold_throttle_{2.0};
 };
 
 }  // namespace uav_sim

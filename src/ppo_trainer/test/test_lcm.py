@@ -83,7 +83,7 @@ def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():
         codec.decode_chunk(payload, obs_dim=368)
     with pytest.raises(codec.PayloadError):
         codec.decode_chunk(payload[:-10])
-    with pytest.raises(codec.PayloadError, match="after the message"):
+    with pytest.raises(codec.PayloadError, match="its fields make"):
         codec.decode_chunk(payload + b"\0\0")
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import io
 import math
 import struct
 from dataclasses import dataclass, field
@@ -34,6 +33,9 @@ _TERMINAL_REASONS = (END_GOAL, END_CRASH, END_OUT_OF_BOUNDS)
 _TRUNCATING_REASONS = (END_TIME_LIMIT, END_PRODUCER)
 
 _ENV_FINGERPRINT = signed_envelope._get_packed_fingerprint()
+_CHUNK_FINGERPRINT = rollout_chunk._get_packed_fingerprint()
+# schema, producer, run, episode, sequence, first_step, memory_start, policy_version, n, obs_dim, obs_length
+_CHUNK_HEAD = struct.Struct(">hqqqqiiihhi")
 _ENV_HEAD = struct.Struct(">hiqi")  # schema_version, key_id, session_id, payload_length
 _SESSION = struct.Struct(">q")
 
@@ -189,65 +191,77 @@ def encode_chunk(c: Chunk) -> bytes:
 
 
 def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
-    """A validated Chunk, or PayloadError naming what is wrong."""
-    buf = io.BytesIO(payload)
-    try:
-        m = rollout_chunk.decode(buf)
-    except Exception as e:  # the generated decoder raises ValueError or struct.error
-        raise PayloadError(f"rollout_chunk does not decode: {e}") from e
-    if buf.tell() != len(payload):
-        raise PayloadError(f"rollout_chunk: {len(payload) - buf.tell()} bytes after the message")
-    if m.schema_version != SCHEMA_VERSION:
-        raise PayloadError(f"rollout_chunk schema {m.schema_version}, expected {SCHEMA_VERSION}")
-    n = m.n
+    """A validated Chunk, or PayloadError naming what is wrong.
+
+    Reads rollout_chunk's LCM encoding (big-endian, fields in .lcm order) with numpy views at
+    computed offsets instead of the generated per-value decoder: ~5x less time in the receive
+    thread. test_lcm.py checks it against the generated encoder, test_lcm_interop.py against
+    the C++ one."""
+    size = len(payload)
+    if size < 8 + _CHUNK_HEAD.size or payload[:8] != _CHUNK_FINGERPRINT:
+        raise PayloadError("not a rollout_chunk (type fingerprint mismatch or too short)")
+    (schema, producer_id, run_id, episode_id, sequence, first_step, memory_start, policy_version,
+     n, odim, olen) = _CHUNK_HEAD.unpack_from(payload, 8)
+    if schema != SCHEMA_VERSION:
+        raise PayloadError(f"rollout_chunk schema {schema}, expected {SCHEMA_VERSION}")
     if not 1 <= n <= MAX_CHUNK_STEPS:
         raise PayloadError(f"n = {n}, expected 1..{MAX_CHUNK_STEPS}")
-    if m.obs_dim != obs_dim or m.obs_length != n * obs_dim * 4 or len(m.obs) != m.obs_length:
-        raise PayloadError(f"obs: dim {m.obs_dim} length {len(m.obs)}, expected dim {obs_dim} "
-                           f"length {n * obs_dim * 4}")
-    if not 0 <= m.memory_start <= m.first_step:
-        raise PayloadError(f"memory_start {m.memory_start} outside [0, first_step {m.first_step}]")
-    if m.policy_version < 0:
-        raise PayloadError(f"policy_version {m.policy_version} < 0")
-    obs = np.frombuffer(m.obs, dtype="<f4").reshape(n, obs_dim)
-    u = np.asarray(m.u, dtype=np.float32).reshape(n, ACT_DIM)
-    log_prob = np.asarray(m.log_prob, dtype=np.float32)
-    value = np.asarray(m.value, dtype=np.float32)
-    reward = np.asarray(m.reward, dtype=np.float32)
-    terms = np.asarray(m.reward_terms, dtype=np.float32).reshape(n, N_TERMS)
+    if odim != obs_dim or olen != n * obs_dim * 4:
+        raise PayloadError(f"obs: dim {odim} length {olen}, expected dim {obs_dim} length {n * obs_dim * 4}")
+    if not 0 <= memory_start <= first_step:
+        raise PayloadError(f"memory_start {memory_start} outside [0, first_step {first_step}]")
+    if policy_version < 0:
+        raise PayloadError(f"policy_version {policy_version} < 0")
+    pos = 8 + _CHUNK_HEAD.size
+    n_floats = n * (ACT_DIM + 3 + N_TERMS)  # u, log_prob, value, reward, reward_terms
+    fixed_end = pos + olen + 4 * n_floats + 3 * n + 1 + 2
+    if size < fixed_end:
+        raise PayloadError(f"rollout_chunk truncated: {size} bytes, its steps need {fixed_end}")
+    obs = np.frombuffer(payload, dtype="<f4", count=n * obs_dim, offset=pos).reshape(n, obs_dim)
+    pos += olen
+    floats = np.frombuffer(payload, dtype=">f4", count=n_floats, offset=pos).astype(np.float32)
+    pos += 4 * n_floats
+    flags = np.frombuffer(payload, dtype=np.int8, count=3 * n, offset=pos) != 0
+    pos += 3 * n
+    reason = int(np.frombuffer(payload, dtype=np.int8, count=1, offset=pos)[0])
+    (lstm_dim,) = struct.unpack_from(">h", payload, pos + 1)
+    pos += 3
+    if lstm_dim < 0:
+        raise PayloadError(f"lstm_dim {lstm_dim} < 0")
+    if size != pos + 8 * lstm_dim + 4:
+        raise PayloadError(f"rollout_chunk is {size} bytes, its fields make {pos + 8 * lstm_dim + 4}")
     lstm_h = lstm_c = None
-    if m.lstm_dim > 0:
-        lstm_h = np.asarray(m.lstm_h, dtype=np.float32)
-        lstm_c = np.asarray(m.lstm_c, dtype=np.float32)
-    elif m.lstm_dim < 0:
-        raise PayloadError(f"lstm_dim {m.lstm_dim} < 0")
-    numbers = [obs, u, log_prob, value, reward, terms] + ([lstm_h, lstm_c] if lstm_h is not None else [])
-    if not all(np.isfinite(a).all() for a in numbers):
+    if lstm_dim:
+        lstm = np.frombuffer(payload, dtype=">f4", count=2 * lstm_dim, offset=pos).astype(np.float32)
+        lstm_h, lstm_c = lstm[:lstm_dim], lstm[lstm_dim:]
+    (bootstrap,) = struct.unpack_from(">f", payload, pos + 8 * lstm_dim)
+    a = n * ACT_DIM
+    u = floats[:a].reshape(n, ACT_DIM)
+    log_prob, value, reward = floats[a:a + n], floats[a + n:a + 2 * n], floats[a + 2 * n:a + 3 * n]
+    terms = floats[a + 3 * n:].reshape(n, N_TERMS)
+    if not (np.isfinite(obs).all() and np.isfinite(floats).all()
+            and (lstm_h is None or np.isfinite(lstm).all())):
         raise PayloadError("non-finite value in obs, u, log_prob, value, reward, terms or LSTM state")
-    terminated = np.asarray(m.terminated, dtype=bool)
-    truncated = np.asarray(m.truncated, dtype=bool)
+    collided, terminated, truncated = flags[:n], flags[n:2 * n], flags[2 * n:]
     if terminated[:-1].any() or truncated[:-1].any():
         raise PayloadError("terminated/truncated before the chunk's last step")
     if terminated[-1] and truncated[-1]:
         raise PayloadError("last step both terminated and truncated")
-    reason = m.end_reason
     if reason in _TERMINAL_REASONS:
         ok = bool(terminated[-1])
     elif reason in _TRUNCATING_REASONS:
-        ok = bool(truncated[-1]) and math.isfinite(m.bootstrap_value)
+        ok = bool(truncated[-1]) and math.isfinite(bootstrap)
     else:
         ok = reason == END_NONE and not terminated[-1] and not truncated[-1]
     if not ok:
         raise PayloadError(f"end_reason {reason} disagrees with the last step's flags "
                            f"(terminated {bool(terminated[-1])}, truncated {bool(truncated[-1])}, "
-                           f"bootstrap {m.bootstrap_value})")
-    return Chunk(producer_id=m.producer_id, run_id=m.run_id, episode_id=m.episode_id,
-                 sequence=m.sequence, first_step=m.first_step, memory_start=m.memory_start,
-                 policy_version=m.policy_version, obs=obs, u=u, log_prob=log_prob, value=value,
-                 reward=reward, reward_terms=terms, collided=np.asarray(m.collided, dtype=bool),
-                 terminated=terminated, truncated=truncated, end_reason=reason,
-                 lstm_h=lstm_h, lstm_c=lstm_c,
-                 bootstrap_value=0.0 if terminated[-1] else float(m.bootstrap_value))
+                           f"bootstrap {bootstrap})")
+    return Chunk(producer_id=producer_id, run_id=run_id, episode_id=episode_id, sequence=sequence,
+                 first_step=first_step, memory_start=memory_start, policy_version=policy_version,
+                 obs=obs, u=u, log_prob=log_prob, value=value, reward=reward, reward_terms=terms,
+                 collided=collided, terminated=terminated, truncated=truncated, end_reason=reason,
+                 lstm_h=lstm_h, lstm_c=lstm_c, bootstrap_value=0.0 if terminated[-1] else float(bootstrap))
 
 
 # ----- policy announce -----

@@ -153,6 +153,8 @@ def bench_intake(steps_per_s: float, seconds: float) -> None:
         elapsed = time.perf_counter() - (first or time.perf_counter())
         pub.join()
         k = intake.counters()
+    if pub.exitcode != 0:
+        raise RuntimeError(f"intake benchmark: the publisher process failed (exit code {pub.exitcode})")
     sent = n * 32
     loss = 1.0 - got / sent
     print(f"intake: offered {steps_per_s:.0f} steps/s for {seconds:.0f} s: received {got}/{sent} steps "
@@ -169,8 +171,12 @@ def main() -> int:
     p.add_argument("--intake-rate", type=float, default=25000.0, help="offered steps/s")
     p.add_argument("--intake-seconds", type=float, default=4.0)
     p.add_argument("--skip-intake", action="store_true")
+    p.add_argument("--intake-only", action="store_true")
     args = p.parse_args()
     torch.set_num_threads(1)
+    if args.intake_only:
+        bench_intake(args.intake_rate, args.intake_seconds)
+        return 0
     rates = bench_update(args.variant, args.repeats)
     bench("trainer.update.samples_per_s", rates["packed, context per minibatch"], "steps/s")
     bench("trainer.update.unpacked_samples_per_s", rates["unpacked, context per minibatch"], "steps/s")

@@ -31,11 +31,7 @@ add_dependencies(rollout_worker_lib ${catkin_EXPORTED_TARGETS})
 add_executable(rollout_worker src/rollout_worker.cpp)
 target_link_libraries(rollout_worker rollout_worker_lib)
 
-# Publishes synthetic signed chunks at a set rate (the trainer's LCM intake benchmark).
-add_executable(chunk_blaster bench/chunk_blaster.cpp)
-target_link_libraries(chunk_blaster rollout_worker_lib)
-
-install(TARGETS rollout_worker chunk_blaster RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS rollout_worker RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---- weight files for the tests: the untrained (fresh init) policy of each memory variant --------

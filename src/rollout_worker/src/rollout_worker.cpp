@@ -44,7 +44,7 @@ void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::Ro
                elapsed_s, elapsed_s > 0 ? static_cast<double>(s.steps) / elapsed_s : 0.0,
                static_cast<long long>(s.episodes), static_cast<long long>(s.goals), static_cast<long long>(s.crashes),
                static_cast<long long>(s.out_of_bounds), static_cast<long long>(s.time_limits),
-               s.episodes > 0 ? s.return_sum / static_cast<double>(s.episodes) : 0.0,
+               s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
                static_cast<long long>(pub.published()), static_cast<long long>(pub.failures()),
                static_cast<long long>(w.quotaRemaining()));
 }
@@ -163,11 +163,11 @@ int main(int argc, char** argv) {
     std::printf(
         "STATS {\"producer_id\": %lld, \"envs\": %d, \"steps\": %lld, \"seconds\": %.4f, \"steps_per_s\": %.2f, "
         "\"episodes\": %lld, \"goals\": %lld, \"crashes\": %lld, \"out_of_bounds\": %lld, \"time_limits\": %lld, "
-        "\"mean_return\": %.4f, \"chunks\": %lld, \"publish_failures\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
+        "\"finished\": %lld, \"mean_return\": %.4f, \"chunks\": %lld, \"publish_failures\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
         static_cast<long long>(p.producer_id), p.num_envs, static_cast<long long>(steps), elapsed_s,
         elapsed_s > 0 ? static_cast<double>(steps) / elapsed_s : 0.0, static_cast<long long>(s.episodes),
         static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
-        static_cast<long long>(s.time_limits), s.episodes > 0 ? s.return_sum / static_cast<double>(s.episodes) : 0.0,
+        static_cast<long long>(s.time_limits), static_cast<long long>(s.finished), s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
         static_cast<long long>(s.chunks), static_cast<long long>(publisher.failures()),
         static_cast<long long>(s.adoptions), static_cast<long long>(s.refusals));
     std::fflush(stdout);

@@ -211,7 +211,10 @@ void RolloutWorker::endEpisode(int i, lcmp::EndReason reason, float bootstrap_va
   w.endEpisode(reason, bootstrap_value);
   if (!had_steps) return;
   ++stats_.episodes;
-  stats_.return_sum += episode_return_[static_cast<size_t>(i)];
+  if (reason != lcmp::EndReason::kProducer) {
+    ++stats_.finished;
+    stats_.return_sum += episode_return_[static_cast<size_t>(i)];
+  }
   episode_return_[static_cast<size_t>(i)] = 0.0;
   switch (reason) {
     case lcmp::EndReason::kReachedGoal: ++stats_.goals; break;

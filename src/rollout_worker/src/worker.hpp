@@ -51,7 +51,8 @@ struct WorkerStats {
   int64_t time_limits = 0;
   int64_t producer_ends = 0;  // ended by finish()
   int64_t collisions = 0;     // contact events
-  double return_sum = 0.0;    // raw returns of the ended episodes
+  int64_t finished = 0;       // episodes the simulator ended (goal, crash, out, time limit)
+  double return_sum = 0.0;    // raw returns of the finished episodes
   int64_t adoptions = 0;      // weight files taken into use
   int64_t refusals = 0;       // weight files refused (old weights kept)
 };

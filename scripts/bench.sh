@@ -43,3 +43,11 @@ for name, torch_us in sorted(figures.items()):
         print("BENCH " + json.dumps({"name": f"policy.{m.group(1)}.speedup_vs_torch",
                                      "value": round(ratio, 2), "unit": "ratio"}))
 PY
+
+# ---- fast path (rollout_worker): rollout throughput and the 3M-step projection -------------------
+echo "== rollout workers (dual, 16 envs, fixed weights): one, then two at once"
+bash "${ROOT}/src/rollout_worker/bench/bench_rollout.sh" "${DEVEL}" "${ROOT}/catkin_ws/build" 2>&1 | tee -a "${LOG}"
+if ! grep -q '"trainer.update.cycle_s"' "${LOG}"; then
+  run "${PYTHON}" -m ppo_trainer.bench_trainer --skip-intake
+fi
+"${PYTHON}" "${ROOT}/src/rollout_worker/bench/project_recipe.py" "${LOG}"

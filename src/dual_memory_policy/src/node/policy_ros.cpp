@@ -36,6 +36,15 @@ bool finite(const geometry_msgs::Vector3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
+// When a sensor message counts as received. On sim time the stamp is the simulator's clock when
+// it published; our view of /clock (updated on roscpp's own thread) can lag behind the messages
+// by several lockstep steps under load, which would look like silence. On wall time only the
+// receipt counts: a real sensor's stamps may be skewed.
+ros::Time receiptTime(const ros::Time& stamp) {
+  const ros::Time now = ros::Time::now();
+  return ros::Time::isSimTime() && stamp > now ? stamp : now;
+}
+
 std::string describe(const LoadedPolicy& m) {
   const ModelConfig& c = m.policy.config();
   char buf[256];
@@ -149,7 +158,7 @@ void PolicyRos::onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     }
     return;
   }
-  last_scan_rx_ = ros::Time::now();
+  last_scan_rx_ = receiptTime(msg->header.stamp);
   if (pending_scan_) {
     // A newer scan came before the older one's odometry or episode message: answer it now.
     ++counters_.unsynced_scans;
@@ -175,7 +184,7 @@ void PolicyRos::onOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
     }
     return;
   }
-  last_odom_rx_ = ros::Time::now();
+  last_odom_rx_ = receiptTime(msg->header.stamp);
   OdomSample sample;
   sample.stamp = msg->header.stamp;
   sample.vehicle.orientation = orientation.normalized();

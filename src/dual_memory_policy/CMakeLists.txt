@@ -23,6 +23,8 @@ catkin_package(
 find_package(nlohmann_json 3 REQUIRED)
 
 add_library(dual_memory_policy_core
+  src/core/attention_layer.cpp
+  src/core/linear.cpp
   src/core/model_config.cpp
   src/core/weight_file.cpp
   src/core/policy.cpp
@@ -105,7 +107,8 @@ if(CATKIN_ENABLE_TESTING)
 
   # The allocation test compiles the core's sources itself, with Eigen's runtime malloc guard
   # armed (EIGEN_RUNTIME_NO_MALLOC, asserts kept on), and counts every malloc of the process.
-  catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp
+  catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp src/core/linear.cpp
+    src/core/attention_layer.cpp
     src/core/model_config.cpp src/core/weight_file.cpp src/core/policy.cpp)
   target_include_directories(test_policy_allocation PRIVATE include)
   target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})

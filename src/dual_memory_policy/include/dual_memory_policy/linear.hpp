@@ -1,5 +1,6 @@
 // Dense layer in torch nn.Linear layout, applied to a batch of streams (one column per stream).
-// Weights are copied at construction; forward() allocates nothing.
+// The weights are packed once at construction into 16-row panels for an AVX2/FMA kernel
+// (linear.cpp), so a step neither repacks nor allocates.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,25 +13,26 @@ using ConstRowMajorMap =
 
 class Linear {
  public:
+  static constexpr int kPanelRows = 16;  // two 8-float AVX registers
+
   Linear() = default;
   // weight: (out, in) row-major as torch stores it; bias: (out).
-  Linear(const float* weight, const float* bias, int out_size, int in_size)
-      : weight_(ConstRowMajorMap(weight, out_size, in_size)),
-        bias_(Eigen::Map<const Eigen::VectorXf>(bias, out_size)) {}
+  Linear(const float* weight, const float* bias, int out_size, int in_size);
 
-  int inSize() const { return static_cast<int>(weight_.cols()); }
-  int outSize() const { return static_cast<int>(weight_.rows()); }
+  int inSize() const { return in_size_; }
+  int outSize() const { return out_size_; }
 
-  // out (out, N) = W (out, in) * in (in, N) + b; N = 1 falls back to a GEMV inside Eigen.
+  // out (out, N) = W (out, in) * in (in, N) + b.
   void forward(const Eigen::Ref<const Eigen::MatrixXf>& in,
-               Eigen::Ref<Eigen::MatrixXf> out) const noexcept {
-    out.noalias() = weight_ * in;
-    out.colwise() += bias_;
-  }
+               Eigen::Ref<Eigen::MatrixXf> out) const noexcept;
 
  private:
-  Eigen::MatrixXf weight_;  // (out, in), column-major for Eigen's GEMV/GEMM kernels
-  Eigen::VectorXf bias_;    // (out)
+  int out_size_ = 0;
+  int in_size_ = 0;
+  // Panel p holds rows [16p, 16p + 16) k-major: packed_[(p * in + k) * 16 + r] = W(16p + r, k),
+  // rows past out_size zero.
+  Eigen::VectorXf packed_;
+  Eigen::VectorXf bias_;  // (panels * 16), zero-padded
 };
 
 }  // namespace dual_memory_policy

@@ -4,6 +4,9 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <vector>
+
 #include "dual_memory_policy/linear.hpp"
 
 namespace dual_memory_policy {
@@ -14,17 +17,19 @@ class LstmCell {
   // w_ih (4H, E), w_hh (4H, H), b_ih (4H), b_hh (4H): torch row-major tensors.
   LstmCell(const float* w_ih, const float* w_hh, const float* b_ih, const float* b_hh,
            int input_size, int hidden_size, int num_streams)
-      : w_(4 * hidden_size, input_size + hidden_size),
-        b_(4 * hidden_size),
-        xh_(input_size + hidden_size, num_streams),
+      : xh_(input_size + hidden_size, num_streams),
         gates_(4 * hidden_size, num_streams),
         h_(hidden_size, num_streams),
         c_(hidden_size, num_streams) {
-    // [W_ih | W_hh] so that one product over [x; h] yields all four gates.
-    w_.leftCols(input_size) = ConstRowMajorMap(w_ih, 4 * hidden_size, input_size);
-    w_.rightCols(hidden_size) = ConstRowMajorMap(w_hh, 4 * hidden_size, hidden_size);
-    b_ = Eigen::Map<const Eigen::VectorXf>(b_ih, 4 * hidden_size) +
-         Eigen::Map<const Eigen::VectorXf>(b_hh, 4 * hidden_size);
+    // [W_ih | W_hh] (4H, E+H) so that one product over [x; h] yields all four gates.
+    const int gates = 4 * hidden_size, width = input_size + hidden_size;
+    std::vector<float> w(static_cast<size_t>(gates) * width), b(gates);
+    for (int r = 0; r < gates; ++r) {
+      std::copy_n(w_ih + static_cast<size_t>(r) * input_size, input_size, &w[r * width]);
+      std::copy_n(w_hh + static_cast<size_t>(r) * hidden_size, hidden_size, &w[r * width + input_size]);
+      b[r] = b_ih[r] + b_hh[r];
+    }
+    gate_layer_ = Linear(w.data(), b.data(), gates, width);
     h_.setZero();
     c_.setZero();
   }
@@ -41,8 +46,7 @@ class LstmCell {
     const Eigen::Index hid = h_.rows();
     xh_.topRows(in) = x;
     xh_.bottomRows(hid) = h_;
-    gates_.noalias() = w_ * xh_;  // (4H, E+H) x (E+H, N)
-    gates_.colwise() += b_;
+    gate_layer_.forward(xh_, gates_);  // (4H, E+H) x (E+H, N)
     auto i = gates_.topRows(hid).array().logistic();
     auto f = gates_.middleRows(hid, hid).array().logistic();
     auto g = gates_.middleRows(2 * hid, hid).array().tanh();
@@ -57,8 +61,7 @@ class LstmCell {
   Eigen::MatrixXf& cell() { return c_; }
 
  private:
-  Eigen::MatrixXf w_;      // (4H, E+H)
-  Eigen::VectorXf b_;      // (4H)
+  Linear gate_layer_;      // [W_ih | W_hh] (4H, E+H), b_ih + b_hh
   Eigen::MatrixXf xh_;     // (E+H, N) scratch: [x; h_prev]
   Eigen::MatrixXf gates_;  // (4H, N) scratch
   Eigen::MatrixXf h_;      // (H, N)

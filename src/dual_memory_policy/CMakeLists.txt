@@ -34,16 +34,13 @@ add_library(dual_memory_policy_core
 target_include_directories(dual_memory_policy_core PUBLIC include)
 target_include_directories(dual_memory_policy_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_core PUBLIC OpenSSL::Crypto PRIVATE nlohmann_json::nlohmann_json)
-# The inference kernels are built with AVX2/FMA (x86-64-v3, present on every machine this runs
-# on) and a 1 MiB Eigen stack limit, so that Eigen's GEMM keeps its packing buffers (<= ~400 KB
-# here) on the stack: the batched step allocates nothing. Both stay PRIVATE: a consumer built
-# with other Eigen settings only ever calls the out-of-line API (PolicyBatch's constructor,
-# destructor and step live in policy.cpp), and -Bsymbolic-functions keeps the library bound to
-# its own Eigen kernels even when a consumer instantiates the same templates differently.
+# The kernels (linear.cpp, attention_layer.cpp) are AVX2/FMA (x86-64-v3, present on every
+# machine this runs on). The flags stay PRIVATE: a consumer built with other Eigen settings
+# only calls the out-of-line API (PolicyBatch's constructor, destructor and step live in the
+# core), and -Bsymbolic-functions keeps the library bound to its own Eigen instantiations even
+# when a consumer instantiates the same templates differently.
 set(DMP_KERNEL_OPTIONS -O3 -march=x86-64-v3)
-set(DMP_KERNEL_DEFINITIONS EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 target_compile_options(dual_memory_policy_core PRIVATE ${DMP_KERNEL_OPTIONS})
-target_compile_definitions(dual_memory_policy_core PRIVATE ${DMP_KERNEL_DEFINITIONS})
 target_link_options(dual_memory_policy_core PRIVATE -Wl,-Bsymbolic-functions)
 
 add_executable(policy_replay src/tools/policy_replay.cpp)
@@ -114,8 +111,8 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(test_policy_allocation OpenSSL::Crypto nlohmann_json::nlohmann_json gtest_main)
   target_compile_options(test_policy_allocation PRIVATE ${DMP_KERNEL_OPTIONS} -UNDEBUG)
-  target_compile_definitions(test_policy_allocation PRIVATE ${DMP_KERNEL_DEFINITIONS}
-    EIGEN_RUNTIME_NO_MALLOC DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
+  target_compile_definitions(test_policy_allocation PRIVATE EIGEN_RUNTIME_NO_MALLOC
+    DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
   add_dependencies(test_policy_allocation dual_memory_policy_test_data)
 endif()
 

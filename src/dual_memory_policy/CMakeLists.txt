@@ -145,5 +145,6 @@ if(CATKIN_ENABLE_TESTING)
     ../../test/check_setpoint_format.py
     ../../test/check_policy_safety.py
     ../../test/check_policy_reload.py
+    ../../test/check_policy_lockstep.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

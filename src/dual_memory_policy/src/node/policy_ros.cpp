@@ -92,7 +92,6 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   }
   odom_frame_ = prefix.empty() ? "odom" : prefix + "/odom";
   base_stabilized_frame_ = prefix.empty() ? "base_stabilized" : prefix + "/base_stabilized";
-  setpoint_msg_.header.frame_id = base_stabilized_frame_;
 
   const LoadedPolicy& model = *swap_.current();
   active_version_ = model.policy.config().policy_version;
@@ -205,7 +204,14 @@ void PolicyRos::onEpisode(const uav_nav_msgs::EpisodeStep::ConstPtr& msg) {
 }
 
 bool PolicyRos::onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
+  const bool was_enabled = enabled_;
   enabled_ = req.data;
+  if (enabled_ && !was_enabled && have_answer_ && !answer_published_ && !silent_) {
+    // The latest scan was answered while disabled; a lockstep simulator still waits for it.
+    setpoint_pub_.publish(answer_msg_);
+    answer_published_ = true;
+    ++counters_.published;
+  }
   res.success = true;
   res.message = enabled_ ? "enabled: publishing setpoints" : "disabled: publishing nothing";
   ROS_INFO("policy_node: %s", res.message.c_str());
@@ -319,7 +325,7 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
     // The same observation again (a republished first scan): answer it the same way, but do
     // not step the memory twice.
     ++counters_.duplicate_scans;
-    if (enabled_ && have_setpoint_) setpoint_pub_.publish(setpoint_msg_);
+    if (enabled_ && have_answer_) setpoint_pub_.publish(answer_msg_);
     return;
   }
   adoptPendingModel();
@@ -338,14 +344,14 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
       if (goal_throttle_.ready()) {
         ROS_WARN("policy_node: no goal (no episode topic and no ~goal): zero-velocity setpoint");
       }
-      publishZero(stamp);
+      answer(stamp, Action{}, true);
       return;
     }
     goal_map = *params_.goal_map_m;
   }
   Eigen::Vector3d goal_odom;
   if (!goalInOdom(goal_map, &goal_odom)) {
-    publishZero(stamp);
+    answer(stamp, Action{}, true);
     return;
   }
 
@@ -392,7 +398,7 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
                static_cast<unsigned long long>(counters_.nonfinite_outputs));
     }
     resetMemory();  // a NaN in the LSTM state or the key/value cache would stay there
-    publishZero(stamp);
+    answer(stamp, Action{}, true);
     return;
   }
   if (memory_rule_.gaps() != gaps_before && gap_throttle_.ready()) {
@@ -402,32 +408,36 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
              episode->episode_id, episode->step,
              static_cast<unsigned long long>(memory_rule_.gaps()));
   }
-  publishSetpoint(stamp, actionToSetpoint(record_.u, config.action_limits));
+  answer(stamp, actionToSetpoint(record_.u, config.action_limits), false);
   recordLatency();
 }
 
-void PolicyRos::publishSetpoint(const ros::Time& stamp, const Action& setpoint) {
-  if (!enabled_) return;
-  send(stamp, setpoint);
-  ++counters_.published;
+void PolicyRos::fillSetpoint(geometry_msgs::TwistStamped& msg, const ros::Time& stamp,
+                             const Action& setpoint) const {
+  msg.header.frame_id = base_stabilized_frame_;
+  msg.header.stamp = stamp;
+  msg.twist.linear.x = setpoint[0];
+  msg.twist.linear.y = setpoint[1];
+  msg.twist.linear.z = setpoint[2];
+  msg.twist.angular.x = 0.0;  // PX4 ignores roll and pitch rates in velocity mode
+  msg.twist.angular.y = 0.0;
+  msg.twist.angular.z = setpoint[3];
 }
 
-void PolicyRos::publishZero(const ros::Time& stamp) {
+void PolicyRos::answer(const ros::Time& stamp, const Action& setpoint, bool zero) {
+  fillSetpoint(answer_msg_, stamp, setpoint);
+  have_answer_ = true;
+  answer_published_ = enabled_;
   if (!enabled_) return;
-  send(stamp, Action{});
+  setpoint_pub_.publish(answer_msg_);
+  ++(zero ? counters_.zero_setpoints : counters_.published);
+}
+
+void PolicyRos::publishWatchdogZero(const ros::Time& stamp) {
+  if (!enabled_) return;
+  fillSetpoint(watchdog_msg_, stamp, Action{});
+  setpoint_pub_.publish(watchdog_msg_);
   ++counters_.zero_setpoints;
-}
-
-void PolicyRos::send(const ros::Time& stamp, const Action& setpoint) {
-  setpoint_msg_.header.stamp = stamp;
-  setpoint_msg_.twist.linear.x = setpoint[0];
-  setpoint_msg_.twist.linear.y = setpoint[1];
-  setpoint_msg_.twist.linear.z = setpoint[2];
-  setpoint_msg_.twist.angular.x = 0.0;  // PX4 ignores roll and pitch rates in velocity mode
-  setpoint_msg_.twist.angular.y = 0.0;
-  setpoint_msg_.twist.angular.z = setpoint[3];
-  setpoint_pub_.publish(setpoint_msg_);
-  have_setpoint_ = true;
 }
 
 void PolicyRos::recordLatency() {
@@ -446,7 +456,7 @@ void PolicyRos::onWatchdog(const ros::TimerEvent&) {
     ROS_WARN("policy_node: %s (timeout %.2f s): zero-velocity setpoints%s", why.c_str(),
              params_.sensor_timeout_s, enabled_ ? "" : " (disabled: not published)");
   }
-  publishZero(ros::Time::now());
+  publishWatchdogZero(ros::Time::now());
 }
 
 void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {

@@ -97,9 +97,11 @@ class PolicyRos {
   bool goalInOdom(const Eigen::Vector3d& goal_map, Eigen::Vector3d* goal_odom);
   void adoptPendingModel();
   void resetMemory();
-  void publishSetpoint(const ros::Time& stamp, const Action& setpoint);
-  void publishZero(const ros::Time& stamp);
-  void send(const ros::Time& stamp, const Action& setpoint);
+  // Answers the scan with this stamp: published if enabled, kept for duplicates and ~enable.
+  void answer(const ros::Time& stamp, const Action& setpoint, bool zero);
+  void publishWatchdogZero(const ros::Time& stamp);
+  void fillSetpoint(geometry_msgs::TwistStamped& msg, const ros::Time& stamp,
+                    const Action& setpoint) const;
   void recordLatency();
 
   // ---- ~reload_weights thread ----
@@ -129,8 +131,9 @@ class PolicyRos {
   ros::Time last_scan_rx_, last_odom_rx_;  // ROS time of receipt
   bool silent_ = false;
   ros::Time last_answered_stamp_;
-  geometry_msgs::TwistStamped setpoint_msg_;
-  bool have_setpoint_ = false;
+  geometry_msgs::TwistStamped answer_msg_, watchdog_msg_;
+  bool have_answer_ = false;
+  bool answer_published_ = false;
   StepRecord record_;
   LatencyWindow latency_;
   PolicyCounters counters_;

@@ -90,6 +90,7 @@ std::map<std::string, Setter> setters() {
   dbl("duration_s", &WorkerParams::duration_s);
   dbl("status_period_s", &WorkerParams::status_period_s);
   s["print_stats"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.print_stats = toBool(k, v); };
+  s["deterministic"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.deterministic = toBool(k, v); };
 
   // Doubles and integers of uav_sim::SimConfig, named as in uav_sim.yaml.
   auto d = [&](const std::string& n, std::function<double&(uav_sim::SimConfig&)> field) {
@@ -231,7 +232,7 @@ FlatParams parseFlags(int argc, const char* const* argv) {
     const auto eq = arg.find('=');
     if (eq != std::string::npos) {
       out[arg.substr(0, eq)] = arg.substr(eq + 1);
-    } else if (arg == "print_stats" || arg == "help") {
+    } else if (arg == "print_stats" || arg == "deterministic" || arg == "help") {
       out[arg] = "true";
     } else {
       if (a + 1 >= argc) throw std::invalid_argument("flag --" + arg + " needs a value");
@@ -264,6 +265,10 @@ WorkerParams loadParams(int argc, const char* const* argv) {
     throw std::invalid_argument("parameters sim.world: need 0 < start_x_m < goal_x_m < length_m");
   }
   if (p.channel_prefix.empty()) throw std::invalid_argument("parameter channel_prefix is empty");
+  // Mean actions are not samples of the policy: such chunks must never reach a trainer.
+  if (p.deterministic && p.weights.empty()) {
+    throw std::invalid_argument("parameter deterministic needs fixed weights (--weights): it is for evaluation");
+  }
   return p;
 }
 

@@ -30,6 +30,8 @@ struct WorkerParams {
   double duration_s = 0.0;    // stop after this long (0 = no limit)
   double status_period_s = 10.0;
   bool print_stats = false;   // a `STATS {json}` line on exit
+  // Evaluation (fixed-weights mode only): act with the mean action, as DESIGN 7 evaluates.
+  bool deterministic = false;
   uav_sim::SimConfig sim;
 };
 

@@ -248,7 +248,7 @@ int RolloutWorker::tick() {
       setpoints_.row(i).setZero();
       continue;
     }
-    u_[s] = sampler_.sample(out_[s]);
+    u_[s] = params_.deterministic ? out_[s].mean : sampler_.sample(out_[s]);
     log_prob_[s] = dmp::gaussianLogProb(u_[s], out_[s].mean, out_[s].log_std);
     const dmp::Action sp = dmp::actionToSetpoint(u_[s], limits_);
     for (int j = 0; j < dmp::kActDim; ++j) setpoints_(i, j) = sp[static_cast<size_t>(j)];

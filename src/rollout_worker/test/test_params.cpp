@@ -73,6 +73,15 @@ TEST(Params, test_malformed_values_and_layouts_are_refused) {
   EXPECT_EQ(parseLayouts("[100, 101]"), (std::vector<int>{100, 101}));
 }
 
+TEST(Params, test_deterministic_actions_only_with_fixed_weights) {
+  const char* streaming[] = {"--deterministic"};
+  EXPECT_THROW(loadParams(1, streaming), std::invalid_argument);
+  const char* fixed[] = {"--deterministic", "--weights=/some/policy.uavw"};
+  const WorkerParams p = loadParams(2, fixed);
+  EXPECT_TRUE(p.deterministic);
+  EXPECT_EQ(p.weights, "/some/policy.uavw");
+}
+
 TEST(Params, test_yaml_syntax_error_names_the_file_and_line) {
   const std::string path = writeTemp("num_envs: 4\nsim: [unclosed\n");
   const char* argv[] = {"--config", path.c_str()};

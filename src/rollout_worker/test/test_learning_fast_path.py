@@ -1,0 +1,112 @@
+"""Learning test of the fast path: ppo_trainer (in this process: real torch, real LCM, the
+paper's recipe) trains the dual policy from the chunks of one C++ rollout_worker (the built
+binary, its own process) on an easy corridor; then the C++ worker flies the trained weights.
+
+Easy task (world params; DESIGN 4.4 rewards but a 1 m goal radius): empty 8 m corridor, goal
+5 m ahead, 120-step episodes. Both the untrained (version 0) and the trained weights are scored
+with the deterministic policy (mean action, as DESIGN 7 evaluates) on SEEDS fixed simulator
+seeds, EVAL_STEPS steps each. Measured (docs/rollout_worker.md): untrained, success 0 on every
+seed and mean return 60.2 +- 0.2 (it hovers; with sampled actions -1.5 +- 15 over 8 seeds,
+success 0); after 30 updates of the recipe, success 0.81-0.96 per seed and mean return
+845-1021 (a second run, lr 1e-3 without entropy bonus: 0.72-0.93 and 789-1005).
+The test needs every trained seed above the best untrained seed by max(200, 10 sd of the
+untrained seeds) and a success rate of at least 0.3 on every seed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+import pytest
+
+from ppo_trainer.trainer import Trainer, TrainerConfig
+
+UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "40"))
+SEEDS = (101, 102, 103, 104, 105)
+EVAL_STEPS = 4096
+EASY_WORLD = ["--layouts=0", "--sim.world.length_m=8", "--sim.world.goal_x_m=6.5",
+              "--sim.world.obstacle_density_per_m2=0", "--sim.reward.goal_radius_m=1.0",
+              "--sim.reward.t_max_steps=120"]
+
+
+def find_worker() -> Path:
+    """The built rollout_worker in a devel space on CMAKE_PREFIX_PATH (the test runner sources
+    catkin_ws/devel), or $ROLLOUT_WORKER."""
+    if os.environ.get("ROLLOUT_WORKER"):
+        return Path(os.environ["ROLLOUT_WORKER"])
+    for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "lib" / "rollout_worker" / "rollout_worker"
+        if prefix and candidate.is_file() and os.access(candidate, os.X_OK):
+            return candidate
+    pytest.fail("rollout_worker binary not found in any devel space on CMAKE_PREFIX_PATH: build the workspace")
+
+
+def score(worker: Path, weights: str, key_file: str, prefix: str) -> List[Dict[str, float]]:
+    """Deterministic fixed-weights runs of the C++ worker, one per seed: mean raw return and
+    success rate of the episodes the simulator ended."""
+    out = []
+    for seed in SEEDS:
+        res = subprocess.run(
+            [str(worker), f"--weights={weights}", f"--key_file={key_file}", f"--channel_prefix={prefix}EVAL_",
+             "--num_envs=16", f"--seed={seed}", f"--max_steps={EVAL_STEPS}", "--status_period_s=0",
+             "--print_stats", "--deterministic", *EASY_WORLD],
+            capture_output=True, text=True, timeout=300, check=True)
+        stats = json.loads(next(line for line in res.stdout.splitlines() if line.startswith("STATS "))[6:])
+        assert stats["finished"] >= 20, stats
+        out.append({"mean_return": stats["mean_return"], "success": stats["goals"] / stats["finished"]})
+    return out
+
+
+def test_fast_path_training_raises_return_far_beyond_the_untrained_spread(tmp_path: Path) -> None:
+    worker = find_worker()
+    key_file = tmp_path / "hmac.key"
+    key_file.write_text(os.urandom(32).hex())
+    prefix = f"RWLEARN{os.getpid()}_"
+    cfg = TrainerConfig(variant="dual", out_dir=str(tmp_path / "run"), key_file=str(key_file),
+                        channel_prefix=prefix, total_steps=10**9, seed=0, resume=False,
+                        progress_bar=False)
+    trainer = Trainer(cfg)
+    untrained = trainer.weight_path(0)
+    before = score(worker, untrained, str(key_file), prefix)
+
+    proc = subprocess.Popen(
+        [str(worker), f"--key_file={key_file}", f"--channel_prefix={prefix}", "--producer_id=1",
+         "--num_envs=16", "--seed=1", "--status_period_s=0", *EASY_WORLD],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rows: List[Dict[str, float]] = []
+    try:
+        trainer.run(max_updates=UPDATES, on_update=lambda r: rows.append(r.row))
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            _, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            _, err = proc.communicate()
+        trainer.close()
+    assert proc.returncode == 0, err
+    assert len(rows) == UPDATES, err
+    # Every update's log-probabilities matched the C++ producer's before its first gradient step.
+    assert max(r["max_log_prob_diff"] for r in rows) < 1e-4
+    k = trainer.counters()
+    assert k.total("lost") == 0 and k.unattributed.bad_tag == 0 and k.unattributed.decode_failures == 0
+
+    after = score(worker, trainer.weight_path(trainer.version), str(key_file), prefix)
+    r0 = np.array([s["mean_return"] for s in before])
+    r1 = np.array([s["mean_return"] for s in after])
+    s0 = [s["success"] for s in before]
+    s1 = [s["success"] for s in after]
+    margin = max(200.0, 10.0 * float(r0.std(ddof=1)))
+    report = (f"untrained per-seed mean return {np.round(r0, 1)} success {np.round(s0, 2)}; after {UPDATES} "
+              f"updates {np.round(r1, 1)} success {np.round(s1, 2)}; margin {margin:.1f}")
+    print(report, file=sys.stderr)
+    assert max(s0) == 0.0, "the untrained policy reaches the goal: the task is not what the margins assume"
+    assert r1.min() > r0.max() + margin, report
+    assert min(s1) >= 0.3, report

@@ -119,6 +119,7 @@ class PolicyReloadTest(unittest.TestCase):
         self.wait_flying()
         t0 = time.monotonic()
         res = self.reload(path)
+        rospy.loginfo("valid reload answered in %.3f s: %s", time.monotonic() - t0, res.message)
         self.assertTrue(res.success, res.message)
         self.assertEqual(res.version, NEW_VERSION)
         self.assertIn(f"version {NEW_VERSION}", res.message)

@@ -183,6 +183,7 @@ class PolicySafetyTest(unittest.TestCase):
         after = self.since(last_scan)
         first_zero = next((t for t, m in after if is_zero(m)), None)
         self.assertIsNotNone(first_zero, "no zero setpoint after the scans stopped")
+        rospy.loginfo("first zero setpoint %.3f s after the last scan", first_zero - last_scan)
         self.assertLessEqual(first_zero - last_scan, ZERO_DEADLINE_S,
                              f"first zero setpoint {first_zero - last_scan:.3f} s after the last scan")
         tail = [(t, m) for t, m in after if t >= first_zero]
@@ -207,6 +208,7 @@ class PolicySafetyTest(unittest.TestCase):
         after = self.since(last_odom)
         first_zero = next((t for t, m in after if is_zero(m)), None)
         self.assertIsNotNone(first_zero, "no zero setpoint after odometry stopped")
+        rospy.loginfo("first zero setpoint %.3f s after the last odometry", first_zero - last_odom)
         self.assertLessEqual(first_zero - last_odom, ZERO_DEADLINE_S)
         self.assertTrue(all(is_zero(m) for t, m in after if first_zero <= t <= last_odom + 1.5))
 

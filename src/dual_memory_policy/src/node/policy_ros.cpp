@@ -107,7 +107,11 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   odom_sub_ = nh_.subscribe("mavros/local_position/odom", 20, &PolicyRos::onOdometry, this, hints);
   episode_sub_ = nh_.subscribe("episode", 10, &PolicyRos::onEpisode, this, hints);
   enable_srv_ = pnh_.advertiseService("enable", &PolicyRos::onEnable, this);
-  watchdog_timer_ = nh_.createTimer(ros::Duration(1.0 / kWatchdogRate_hz), &PolicyRos::onWatchdog, this);
+  // Silence is measured in ROS time, but the check runs on the wall clock: on sim time a
+  // ROS-time timer would fire once per lockstep step (thousands per second) for nothing, and a
+  // paused simulator stops ROS time, so no false silence arises either way.
+  watchdog_timer_ = nh_.createSteadyTimer(ros::WallDuration(1.0 / kWatchdogRate_hz),
+                                          &PolicyRos::onWatchdog, this);
   diagnostics_timer_ = nh_.createSteadyTimer(ros::WallDuration(params_.diagnostics_period_s),
                                              &PolicyRos::onDiagnostics, this);
 
@@ -445,7 +449,7 @@ void PolicyRos::recordLatency() {
   latency_.add(dt.count());
 }
 
-void PolicyRos::onWatchdog(const ros::TimerEvent&) {
+void PolicyRos::onWatchdog(const ros::SteadyTimerEvent&) {
   std::string why;
   if (!sensorsSilent(ros::Time::now(), &why)) return;
   if (!silent_) {

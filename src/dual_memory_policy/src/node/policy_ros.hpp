@@ -85,7 +85,7 @@ class PolicyRos {
   void onOdometry(const nav_msgs::Odometry::ConstPtr& msg);
   void onEpisode(const uav_nav_msgs::EpisodeStep::ConstPtr& msg);
   bool onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
-  void onWatchdog(const ros::TimerEvent& event);
+  void onWatchdog(const ros::SteadyTimerEvent& event);
   void onDiagnostics(const ros::SteadyTimerEvent& event);
 
   // Answers the pending scan once its odometry and episode message (same stamp) are in, or
@@ -148,8 +148,7 @@ class PolicyRos {
   ros::Publisher setpoint_pub_, diagnostics_pub_;
   ros::Subscriber scan_sub_, odom_sub_, episode_sub_;
   ros::ServiceServer enable_srv_, reload_srv_;
-  ros::Timer watchdog_timer_;
-  ros::SteadyTimer diagnostics_timer_, collect_timer_;
+  ros::SteadyTimer watchdog_timer_, diagnostics_timer_, collect_timer_;
 
   ros::CallbackQueue reload_queue_;
   ros::AsyncSpinner reload_spinner_;

@@ -51,6 +51,10 @@ echo "train:   checkpoint  ${RUN_DIR}/checkpoint.pt"
 echo "train:   logs        ${RUN_DIR}/logs/ (updates.csv, episodes.csv), trainer.log, worker_<i>.log"
 echo "train:   curves      ${PYTHON} scripts/plot_training.py ${RUN_DIR}/logs"
 
+# Job control: background jobs of a script otherwise start with SIGINT ignored (Python would
+# then never raise KeyboardInterrupt); each gets its own process group and the trap below
+# forwards Ctrl-C to every one of them.
+set -m
 pids=()
 stop_all() {
   trap - INT TERM

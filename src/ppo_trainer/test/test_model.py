@@ -93,7 +93,8 @@ def test_outputs_depend_on_history_beyond_one_step(config):
         out = model(obs, starts, episode_steps(starts))
     diff = float((out.mean[0, -1] - out.mean[1, -1]).abs().max())
     if config.variant == "mlp":
-        assert diff == 0.0
+        # Not bit-exact: OpenBLAS may pick different kernels for different batch rows.
+        assert diff < 1e-6
     else:
         assert diff > 1e-4
 

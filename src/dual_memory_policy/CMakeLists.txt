@@ -118,13 +118,19 @@ endif()
 
 
 # ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
+# experience_streamer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
 add_library(dual_memory_policy_ros
   src/node/node_logic.cpp
+  src/node/experience_streamer.cpp
   src/node/policy_params.cpp
   src/node/policy_ros.cpp)
 target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
-target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core ${catkin_LIBRARIES})
+target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core uav_nav_lcm ${catkin_LIBRARIES})
 add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS})
+# ~lcm_key_file defaults to the key scripts/setup.sh makes in the repository.
+get_filename_component(DMP_REPO_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+target_compile_definitions(dual_memory_policy_ros PUBLIC
+  DMP_DEFAULT_LCM_KEY_FILE="${DMP_REPO_ROOT}/config/lcm_hmac.key")
 
 add_executable(policy_node src/node/policy_node.cpp)
 target_link_libraries(policy_node dual_memory_policy_ros)
@@ -136,6 +142,13 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_node_logic test/test_node_logic.cpp src/node/node_logic.cpp)
   target_include_directories(test_node_logic PRIVATE src/node)
   target_link_libraries(test_node_logic dual_memory_policy_core gtest_main)
+  # The training producer's logic (experience_streamer has no ROS headers either).
+  catkin_add_gtest(test_experience_stream test/test_experience_stream.cpp
+    src/node/experience_streamer.cpp src/node/node_logic.cpp)
+  target_include_directories(test_experience_stream PRIVATE src/node)
+  target_link_libraries(test_experience_stream dual_memory_policy_core uav_nav_lcm gtest_main)
+  target_compile_definitions(test_experience_stream PRIVATE DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
+  add_dependencies(test_experience_stream dual_memory_policy_test_data)
   # The cross-package rostests of policy_node live in the repository's top-level test/ and are
   # run by scripts/run_tests.sh with `rostest <file>` (not add_rostest: that would run them twice).
   # Their check nodes and weight exporter get devel-space relays here, so that the .test files

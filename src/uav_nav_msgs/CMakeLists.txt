@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.10)
 project(uav_nav_msgs)
 find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
-add_message_files(FILES EpisodeStep.msg)
+add_message_files(FILES EpisodeStep.msg TrainerStats.msg)
 add_service_files(FILES ResetEpisode.srv ReloadWeights.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(INCLUDE_DIRS include LIBRARIES uav_nav_lcm

@@ -1,5 +1,6 @@
 #include "policy_params.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <iterator>
 #include <set>
@@ -11,7 +12,8 @@ namespace {
 
 const char* const kParamNames[] = {"weights", "mode", "enabled", "goal", "sensor_timeout_s",
                                    "frame_prefix", "seed", "diagnostics_period_s",
-                                   "latency_window", "overrun_threshold_s"};
+                                   "latency_window", "overrun_threshold_s", "stream", "lcm_url",
+                                   "lcm_channel_prefix", "lcm_key_file", "producer_id"};
 
 [[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name,
                            const std::string& what) {
@@ -62,7 +64,9 @@ const char* modeName(PolicyMode mode) {
 
 PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
   PolicyNodeParams p;
-  if (!readOptional(pnh, "weights", p.weights, "a file path") || p.weights.empty()) {
+  readOptional(pnh, "stream", p.stream, "a bool");
+  // A streaming node may take its first weights from the trainer's first announce.
+  if ((!readOptional(pnh, "weights", p.weights, "a file path") || p.weights.empty()) && !p.stream) {
     badParam(pnh, "weights", "required: the policy weight file (docs/weight_format.md)");
   }
   std::string mode = modeName(p.mode);
@@ -94,6 +98,24 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
     badParam(pnh, "latency_window", "must be >= 1");
   }
   readPositive(pnh, "overrun_threshold_s", p.overrun_threshold_s);
+
+  if (p.stream && p.mode != PolicyMode::kExplore) {
+    badParam(pnh, "stream", "needs mode 'explore': chunks of mean actions must never reach a trainer");
+  }
+  readOptional(pnh, "lcm_url", p.lcm_url, "a string");
+  readOptional(pnh, "lcm_channel_prefix", p.lcm_channel_prefix, "a string");
+  for (char ch : p.lcm_channel_prefix) {
+    // LCM subscribes by regular expression.
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_') {
+      badParam(pnh, "lcm_channel_prefix", "only letters, digits and '_' (LCM channels are regexes)");
+    }
+  }
+  readOptional(pnh, "lcm_key_file", p.lcm_key_file, "a file path");
+  int producer_id = 0;
+  if (readOptional(pnh, "producer_id", producer_id, "an integer")) {
+    if (producer_id < 0) badParam(pnh, "producer_id", "must be >= 0");
+    p.producer_id = producer_id;
+  }
   return p;
 }
 

@@ -2,6 +2,8 @@
 // ROS parameter parsing out of the node class and the core (rotors_simulator style).
 #pragma once
 
+#include "uav_nav_lcm/envelope.hpp"
+
 #include <ros/node_handle.h>
 
 #include <Eigen/Core>
@@ -19,7 +21,7 @@ enum class PolicyMode { kDeterministic, kExplore };
 const char* modeName(PolicyMode mode);
 
 struct PolicyNodeParams {
-  std::string weights;                        // ~weights: required
+  std::string weights;                        // ~weights: required unless ~stream
   PolicyMode mode = PolicyMode::kDeterministic;
   bool enabled = false;                       // publish only after ~enable (real vehicles)
   std::optional<Eigen::Vector3d> goal_map_m;  // ~goal [x, y, z] in map: used without `episode`
@@ -29,10 +31,17 @@ struct PolicyNodeParams {
   double diagnostics_period_s = 1.0;          // wall clock
   int latency_window = 200;                   // ticks in the latency statistics
   double overrun_threshold_s = 0.05;          // a tick slower than this is an overrun
+  // Training producer (explore mode only, docs/training_ros.md): rollout chunks over LCM,
+  // weights and step quotas from the trainer's announces.
+  bool stream = false;
+  std::string lcm_url = uav_nav_lcm::kDefaultUrl;
+  std::string lcm_channel_prefix = uav_nav_lcm::kDefaultPrefix;
+  std::string lcm_key_file = DMP_DEFAULT_LCM_KEY_FILE;  // the repository's config/lcm_hmac.key
+  int64_t producer_id = 100;                  // distinct per producer of one trainer
 };
 
-// Throws std::invalid_argument naming the parameter if one is missing (weights), has the wrong
-// type or is out of range.
+// Throws std::invalid_argument naming the parameter if one is missing (weights, unless
+// streaming), has the wrong type or is out of range, or if stream is set without explore mode.
 PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh);
 
 // Names under pnh's namespace that readPolicyNodeParams does not know (YAML typos).

@@ -1,6 +1,9 @@
 #include "policy_ros.hpp"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <ros/callback_queue_interface.h>
+
+#include <boost/make_shared.hpp>
 
 #include <Eigen/Geometry>
 
@@ -68,13 +71,45 @@ void addNumber(diagnostic_msgs::DiagnosticStatus& status, const std::string& key
   addValue(status, key, std::to_string(value));
 }
 
+// A function posted onto a roscpp callback queue from another thread.
+class FunctionCallback : public ros::CallbackInterface {
+ public:
+  explicit FunctionCallback(std::function<void()> f) : f_(std::move(f)) {}
+  CallResult call() override {
+    f_();
+    return Success;
+  }
+
+ private:
+  std::function<void()> f_;
+};
+
+StepOutcome outcomeOf(const uav_nav_msgs::EpisodeStep& m) {
+  StepOutcome o;
+  o.episode_id = m.episode_id;
+  o.step = m.step;
+  o.reward = static_cast<float>(m.reward);
+  o.reward_terms = {static_cast<float>(m.reward_goal), static_cast<float>(m.reward_collision),
+                    static_cast<float>(m.reward_stability), static_cast<float>(m.reward_smoothness),
+                    static_cast<float>(m.reward_progress)};
+  o.collided = m.collided;
+  o.terminated = m.terminated;
+  o.truncated = m.truncated;
+  o.reached_goal = m.reached_goal;
+  o.crashed = m.crashed;
+  o.out_of_bounds = m.out_of_bounds;
+  return o;
+}
+
 }  // namespace
 
 PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     : nh_(nh),
       pnh_(pnh),
       params_(readPolicyNodeParams(pnh)),
-      swap_(loadPolicy(params_.weights)),
+      lcm_key_(params_.stream ? uav_nav_lcm::readKeyFile(params_.lcm_key_file) : uav_nav_lcm::Key{}),
+      follower_(makeFollower()),
+      swap_(initialModel()),
       sampler_(samplerSeed(params_.seed)),
       memory_rule_(swap_.current()->policy.config().t_max),
       tf_listener_(tf_buffer_),
@@ -120,20 +155,59 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   reload_srv_ = reload_nh.advertiseService("reload_weights", &PolicyRos::onReloadWeights, this);
   collect_timer_ = reload_nh.createSteadyTimer(ros::WallDuration(kCollectPeriod_s),
                                                &PolicyRos::onCollectRetired, this);
+  if (params_.stream) {
+    stream_lcm_ = std::make_unique<lcm::LCM>(params_.lcm_url);
+    if (!stream_lcm_->good()) throw std::runtime_error("cannot open LCM " + params_.lcm_url);
+    chunk_pub_ = std::make_unique<uav_nav_lcm::LcmChunkPublisher>(
+        stream_lcm_.get(), lcm_key_, uav_nav_lcm::rolloutChannel(params_.lcm_channel_prefix));
+    const int64_t run_id = uav_nav_lcm::newRunId();
+    stream_ = std::make_unique<ExperienceStream>(
+        params_.producer_id, run_id, [this](const uavnav::rollout_chunk& c, int64_t session) {
+          chunk_pub_->setSession(session);
+          chunk_pub_->publish(c);
+        });
+    if (model.announced) {
+      stream_->onPolicyAdopted(*model.announced, lstm);
+      requested_ = std::make_pair(model.announced->session_id, model.announced->version);
+    }
+    follower_->start([this](const uav_nav_lcm::AnnounceInfo& info) { onAnnounceReceived(info); });
+    ROS_INFO("policy_node: streaming as producer %lld (run %lld): chunks on %s, announces on %s, "
+             "LCM %s; the answer waits whenever the announced step quota is used up",
+             static_cast<long long>(params_.producer_id), static_cast<long long>(run_id),
+             uav_nav_lcm::rolloutChannel(params_.lcm_channel_prefix).c_str(),
+             uav_nav_lcm::policyChannel(params_.lcm_channel_prefix).c_str(), params_.lcm_url.c_str());
+  }
   reload_spinner_.start();
 
   ROS_INFO("policy_node: %s from %s, mode %s, %s, frames %s -> %s, sensor timeout %.2f s, goal %s",
-           describe(model).c_str(), params_.weights.c_str(), modeName(params_.mode),
+           describe(model).c_str(), model.path.c_str(), modeName(params_.mode),
            enabled_ ? "enabled" : "disabled until ~enable", odom_frame_.c_str(),
            base_stabilized_frame_.c_str(), params_.sensor_timeout_s,
            params_.goal_map_m ? "from ~goal (used without an episode topic)" : "from the episode topic");
 }
 
 PolicyRos::~PolicyRos() {
+  // Nothing may post to the queues once this object goes: the follower first, then the
+  // reload thread (its loads post wake-ups), then what is still queued.
+  if (follower_) follower_->stop();
   // The reload queue must stop before the service and timer that post to it go away.
   reload_spinner_.stop();
   reload_srv_.shutdown();
   collect_timer_.stop();
+  const uint64_t owner = reinterpret_cast<uint64_t>(this);
+  reload_queue_.removeByID(owner);
+  ros::getGlobalCallbackQueue()->removeByID(owner);
+  if (stream_) {
+    stream_->flush();
+    const StreamCounters& s = stream_->counters();
+    ROS_INFO("policy_node: streamed %llu steps in %llu chunks (%llu publish failures), %llu "
+             "episodes, %llu breaks, %llu withheld scans, %llu versions",
+             static_cast<unsigned long long>(s.steps), static_cast<unsigned long long>(s.chunks),
+             static_cast<unsigned long long>(chunk_pub_->failures()),
+             static_cast<unsigned long long>(s.episodes), static_cast<unsigned long long>(s.breaks),
+             static_cast<unsigned long long>(counters_.withheld_scans),
+             static_cast<unsigned long long>(s.adoptions));
+  }
   ROS_INFO("policy_node: %llu steps, %llu setpoints, %llu zero setpoints, %llu dropped scans, "
            "%llu unsynced, %llu non-finite outputs, %llu sensor timeouts, %llu swaps, %llu gaps",
            static_cast<unsigned long long>(counters_.steps),
@@ -165,7 +239,7 @@ void PolicyRos::onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
   if (pending_scan_) {
     // A newer scan came before the older one's odometry or episode message: answer it now.
     ++counters_.unsynced_scans;
-    answerScan(*pending_scan_, true);
+    answerScan(pending_scan_, true);
     pending_scan_.reset();
   }
   pending_scan_ = msg;
@@ -228,13 +302,15 @@ void PolicyRos::tryAnswerPending() {
   // Where odometry and episode carry the scan's stamp, wait for both (they travel on other
   // connections, so they may arrive after the scan); a newer stamp means ours was missed.
   if (stamps_alike_ && odom_->stamp < stamp) return;
+  // A streamed step needs its episode message (the simulator republishes until answered).
+  if (stream_ && !episodes_seen_) return;
   if (episodes_seen_) {
     const auto& newest = episodes_[(episode_next_ + episodes_.size() - 1) % episodes_.size()];
     if (newest->header.stamp < stamp) return;
   }
   sensor_msgs::LaserScan::ConstPtr scan = std::move(pending_scan_);
   pending_scan_.reset();
-  answerScan(*scan, false);
+  answerScan(std::move(scan), false);
 }
 
 bool PolicyRos::sensorsSilent(const ros::Time& now, std::string* why) const {
@@ -279,6 +355,13 @@ std::optional<EpisodeInfo> PolicyRos::episodeFor(const ros::Time& stamp,
   return info;
 }
 
+const uav_nav_msgs::EpisodeStep* PolicyRos::exactEpisode(const ros::Time& stamp) const {
+  for (const auto& m : episodes_) {
+    if (m && m->header.stamp == stamp) return m.get();
+  }
+  return nullptr;
+}
+
 bool PolicyRos::goalInOdom(const Eigen::Vector3d& goal_map, Eigen::Vector3d* goal_odom) {
   geometry_msgs::TransformStamped t;
   try {
@@ -309,6 +392,7 @@ void PolicyRos::adoptPendingModel() {
   const size_t lstm = c.hasLstm() ? static_cast<size_t>(c.lstm_hidden) : 0;
   record_.lstm_h_before.resize(lstm);
   record_.lstm_c_before.resize(lstm);
+  if (stream_ && model.announced) stream_->onPolicyAdopted(*model.announced, static_cast<int>(lstm));
   ROS_INFO("policy_node: now flying %s from %s (memory reset)", describe(model).c_str(),
            model.path.c_str());
 }
@@ -319,7 +403,8 @@ void PolicyRos::resetMemory() {
   ++counters_.memory_resets;
 }
 
-void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
+void PolicyRos::answerScan(sensor_msgs::LaserScan::ConstPtr scan_ptr, bool unsynced) {
+  const sensor_msgs::LaserScan& scan = *scan_ptr;
   const ros::Time stamp = scan.header.stamp;
   if (unsynced && sync_throttle_.ready()) {
     ROS_WARN("policy_node: scan %.3f answered without its own odometry/episode message "
@@ -332,7 +417,16 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
     if (enabled_ && have_answer_) setpoint_pub_.publish(answer_msg_);
     return;
   }
-  adoptPendingModel();
+  Eigen::Vector3d goal_map;
+  const std::optional<EpisodeInfo> episode = episodeFor(stamp, &goal_map);
+  const bool terminal = episode && episode->done;
+  if (stream_ && stamp != last_joined_stamp_) {
+    last_joined_stamp_ = stamp;
+    joinOutcome(stamp);
+  }
+  // Streaming, a terminal observation is answered by the version whose steps led to it (its
+  // value bootstraps them); a new version takes over at the next episode's first step.
+  if (!(stream_ && terminal)) adoptPendingModel();
   std::string why;
   if (sensorsSilent(ros::Time::now(), &why)) return;  // the watchdog sends zeros
   if (silent_) {
@@ -341,8 +435,6 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
     ROS_INFO("policy_node: sensors back; memory reset");
   }
 
-  Eigen::Vector3d goal_map;
-  const std::optional<EpisodeInfo> episode = episodeFor(stamp, &goal_map);
   if (!episode) {
     if (!params_.goal_map_m) {
       if (goal_throttle_.ready()) {
@@ -359,10 +451,21 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
     return;
   }
 
+  if (stream_ && !terminal && !stream_->mayAct()) {
+    // The version's quota is used up: no answer, so the lockstep simulator waits until the
+    // next version (onStreamWake answers this scan then).
+    if (!withheld_scan_ || withheld_scan_->header.stamp != stamp) ++counters_.withheld_scans;
+    withheld_scan_ = std::move(scan_ptr);
+    return;
+  }
+  withheld_scan_.reset();
+
   LoadedPolicy& model = *swap_.current();
   Policy& policy = model.policy;
   const ModelConfig& config = policy.config();
-  const bool reset = memory_rule_.needsReset(episode, policy.stepIndex());
+  // A streamed step that cannot continue its chunk's episode starts one, with fresh memory.
+  const bool reset = memory_rule_.needsReset(episode, policy.stepIndex()) ||
+                     (stream_ && episode && !terminal && stream_->needsMemoryReset(*episode));
   if (reset) {
     policy.reset();
     ++counters_.memory_resets;
@@ -392,8 +495,17 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
   record_.u = params_.mode == PolicyMode::kExplore ? sampler_.sample(out) : out.mean;
   record_.log_prob = gaussianLogProb(record_.u, out.mean, out.log_std);
   last_answered_stamp_ = stamp;
+  const bool finite_output =
+      allFinite(record_.u) && allFinite(out.log_std) && std::isfinite(out.value);
+  if (stream_) {
+    if (terminal) {
+      stream_->terminalValue(out.value);
+    } else if (finite_output) {
+      stream_->acted(record_);
+    }
+  }
 
-  if (!allFinite(record_.u) || !allFinite(out.log_std) || !std::isfinite(out.value)) {
+  if (!finite_output) {
     ++counters_.nonfinite_outputs;
     if (nonfinite_throttle_.ready()) {
       ROS_WARN("policy_node: non-finite network output (u %g %g %g %g, value %g): "
@@ -413,7 +525,31 @@ void PolicyRos::answerScan(const sensor_msgs::LaserScan& scan, bool unsynced) {
              static_cast<unsigned long long>(memory_rule_.gaps()));
   }
   answer(stamp, actionToSetpoint(record_.u, config.action_limits), false);
-  recordLatency();
+  if (record_latency_) recordLatency();
+}
+
+void PolicyRos::joinOutcome(const ros::Time& stamp) {
+  const uav_nav_msgs::EpisodeStep* msg = exactEpisode(stamp);
+  const StepOutcome outcome = msg ? outcomeOf(*msg) : StepOutcome{};
+  if (stream_->observe(msg ? &outcome : nullptr) == ExperienceStream::Joined::kBroken &&
+      gap_throttle_.ready()) {
+    ROS_WARN("policy_node: the outcome of the last streamed step did not come with the "
+             "observation at %.3f; its episode is abandoned (%llu breaks so far)", stamp.toSec(),
+             static_cast<unsigned long long>(stream_->counters().breaks));
+  }
+}
+
+void PolicyRos::postToControl(std::function<void()> f) {
+  ros::getGlobalCallbackQueue()->addCallback(boost::make_shared<FunctionCallback>(std::move(f)),
+                                             reinterpret_cast<uint64_t>(this));
+}
+
+void PolicyRos::onStreamWake() {
+  if (const auto info = follower_->latest()) stream_->onAnnounce(*info);
+  if (!withheld_scan_) return;  // the next scan adopts a new version
+  record_latency_ = false;
+  answerScan(withheld_scan_, false);
+  record_latency_ = true;
 }
 
 void PolicyRos::fillSetpoint(geometry_msgs::TwistStamped& msg, const ros::Time& stamp,
@@ -473,9 +609,10 @@ void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {
   status.hardware_id = base_stabilized_frame_;
   const bool nonfinite_now = counters_.nonfinite_outputs != nonfinite_at_last_diagnostics_;
   nonfinite_at_last_diagnostics_ = counters_.nonfinite_outputs;
-  char msg[160];
-  std::snprintf(msg, sizeof(msg), "%s, %s, version %llu%s%s%s", modeName(params_.mode),
+  char msg[200];
+  std::snprintf(msg, sizeof(msg), "%s, %s, version %llu%s%s%s%s", modeName(params_.mode),
                 enabled_ ? "enabled" : "disabled", static_cast<unsigned long long>(c.policy_version),
+                withheld_scan_ ? ", step quota used: waiting for the trainer's next version" : "",
                 silent_ ? ", sensors silent: zero setpoints" : "",
                 nonfinite_now ? ", non-finite network output" : "",
                 lat.window_overruns > 0 ? ", latency overruns" : "");
@@ -513,6 +650,27 @@ void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {
   addNumber(status, "reloads_ok", reloads_ok_.load());
   addNumber(status, "reloads_failed", reloads_failed_.load());
   addNumber(status, "last_value", record_.value);
+  addValue(status, "stream", stream_ ? "true" : "false");
+  if (stream_) {
+    const StreamCounters& sc = stream_->counters();
+    const uav_nav_lcm::AnnounceCounters ac = follower_->counters();
+    addNumber(status, "producer_id", params_.producer_id);
+    addNumber(status, "stream_version", stream_->hasPolicy() ? stream_->version() : -1);
+    addNumber(status, "quota_remaining", stream_->quotaRemaining());
+    addValue(status, "withholding", withheld_scan_ ? "true" : "false");
+    addNumber(status, "withheld_scans", counters_.withheld_scans);
+    addNumber(status, "stream_steps", sc.steps);
+    addNumber(status, "stream_chunks", sc.chunks);
+    addNumber(status, "chunk_publish_failures", chunk_pub_->failures());
+    addNumber(status, "stream_episodes", sc.episodes);
+    addNumber(status, "stream_breaks", sc.breaks);
+    addNumber(status, "stream_adoptions", sc.adoptions);
+    addNumber(status, "announces_accepted", ac.accepted);
+    addNumber(status, "announces_bad_tag", ac.bad_tag);
+    addNumber(status, "announces_decode_failures", ac.decode_failures);
+    addNumber(status, "announced_loads_ok", announced_loads_ok_.load());
+    addNumber(status, "announced_loads_refused", announced_loads_refused_.load());
+  }
 
   diagnostic_msgs::DiagnosticArray array;
   array.header.stamp = ros::Time::now();
@@ -524,6 +682,16 @@ void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {
 
 bool PolicyRos::onReloadWeights(uav_nav_msgs::ReloadWeights::Request& req,
                                 uav_nav_msgs::ReloadWeights::Response& res) {
+  if (stream_) {
+    // Chunks must carry the version the trainer announced; a file from elsewhere would not be.
+    res.success = false;
+    res.version = static_cast<uint32_t>(active_version_.load());
+    res.message = "refused " + req.path + ": streaming (~stream), weights follow the trainer's "
+                  "announces; still flying version " + std::to_string(res.version);
+    ++reloads_failed_;
+    ROS_WARN("policy_node: reload_weights %s", res.message.c_str());
+    return true;
+  }
   try {
     std::unique_ptr<LoadedPolicy> next = loadPolicy(req.path);  // every check, replay included
     const uint64_t version = next->policy.config().policy_version;
@@ -545,6 +713,81 @@ bool PolicyRos::onReloadWeights(uav_nav_msgs::ReloadWeights::Request& req,
 }
 
 void PolicyRos::onCollectRetired(const ros::SteadyTimerEvent&) { swap_.collectRetired(); }
+
+std::unique_ptr<LoadedPolicy> PolicyRos::loadAnnounced(const uav_nav_lcm::AnnounceInfo& info) {
+  auto model = std::make_unique<LoadedPolicy>(loadAnnouncedWeights(info, stream_lstm_dim_), info.path);
+  const ModelConfig& c = model->policy.config();
+  if (stream_lstm_dim_ < 0) stream_lstm_dim_ = c.hasLstm() ? c.lstm_hidden : 0;
+  model->announced = AnnouncedVersion{info.session_id, info.version, info.quota};
+  return model;
+}
+
+void PolicyRos::onAnnouncedLoad(const uav_nav_lcm::AnnounceInfo& info) {
+  try {
+    std::unique_ptr<LoadedPolicy> next = loadAnnounced(info);
+    ROS_INFO("policy_node: announced %s verified; flying it from the next step",
+             describe(*next).c_str());
+    swap_.offer(std::move(next));
+    ++announced_loads_ok_;
+  } catch (const std::exception& e) {
+    ++announced_loads_refused_;
+    ROS_WARN("policy_node: announced version %d refused: %s; retried at its next announce",
+             info.version, e.what());
+    std::lock_guard<std::mutex> lock(request_mutex_);
+    if (requested_ == std::make_pair(info.session_id, info.version)) requested_.reset();
+    return;
+  }
+  postToControl([this] { onStreamWake(); });
+}
+
+// ---- construction -------------------------------------------------------------------------------
+
+std::unique_ptr<AnnounceFollower> PolicyRos::makeFollower() const {
+  if (!params_.stream) return nullptr;
+  return std::make_unique<AnnounceFollower>(params_.lcm_url, lcm_key_,
+                                            uav_nav_lcm::policyChannel(params_.lcm_channel_prefix),
+                                            params_.producer_id);
+}
+
+std::unique_ptr<LoadedPolicy> PolicyRos::initialModel() {
+  if (!params_.weights.empty()) return loadPolicy(params_.weights);
+  const std::string channel = uav_nav_lcm::policyChannel(params_.lcm_channel_prefix);
+  ROS_INFO("policy_node: waiting for the trainer's first announce on %s (LCM %s)", channel.c_str(),
+           params_.lcm_url.c_str());
+  while (ros::ok()) {
+    const std::optional<uav_nav_lcm::AnnounceInfo> info = follower_->waitForAnnounce(5.0);
+    if (!info) {
+      ROS_INFO("policy_node: still waiting for an announce on %s", channel.c_str());
+      continue;
+    }
+    try {
+      std::unique_ptr<LoadedPolicy> model = loadAnnounced(*info);
+      return model;
+    } catch (const std::exception& e) {
+      ROS_WARN("policy_node: announced version %d refused: %s; waiting for the next announce",
+               info->version, e.what());
+    }
+  }
+  throw std::runtime_error("shut down while waiting for the trainer's first announce");
+}
+
+// ---- AnnounceFollower thread --------------------------------------------------------------------
+
+void PolicyRos::onAnnounceReceived(const uav_nav_lcm::AnnounceInfo& info) {
+  {
+    std::lock_guard<std::mutex> lock(request_mutex_);
+    const auto key = std::make_pair(info.session_id, info.version);
+    if (requested_ != key) {
+      requested_ = key;
+      // Loading (file read, SHA-256, every loader check) runs on the reload thread, the
+      // ModelSwap's one loading thread.
+      reload_queue_.addCallback(
+          boost::make_shared<FunctionCallback>([this, info] { onAnnouncedLoad(info); }),
+          reinterpret_cast<uint64_t>(this));
+    }
+  }
+  postToControl([this] { onStreamWake(); });  // a repeated announce may raise the quota
+}
 
 }  // namespace node
 }  // namespace dual_memory_policy

@@ -6,8 +6,15 @@
 // global callback queue (the control thread, ros::spin() in main); ~reload_weights runs on its
 // own queue and spinner thread, so loading and validating a file never delays a tick. The two
 // meet only in ModelSwap (wait-free) and in atomic counters.
+//
+// With ~stream (explore mode, docs/training_ros.md) the node is a training producer: an
+// AnnounceFollower thread receives the trainer's announces, the reload thread loads and verifies
+// each new version and offers it through the same ModelSwap, and both post a wake-up onto the
+// control thread's queue; the control thread joins, chunks and publishes the experience and
+// withholds its answer (the lockstep simulator waits) while the version's step quota is used up.
 #pragma once
 
+#include "experience_streamer.hpp"
 #include "node_logic.hpp"
 #include "policy_params.hpp"
 
@@ -29,7 +36,9 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -45,6 +54,7 @@ struct LoadedPolicy {
   Policy policy;
   std::string path;
   std::string sha256_hex;
+  std::optional<AnnouncedVersion> announced;  // loaded for a trainer's announce (~stream)
 };
 
 struct PolicyCounters {
@@ -58,7 +68,8 @@ struct PolicyCounters {
   uint64_t nonfinite_outputs = 0;  // network output or sample not finite
   uint64_t sensor_timeouts = 0;    // transitions into sensor silence
   uint64_t memory_resets = 0;
-  uint64_t swaps = 0;              // models adopted after ~reload_weights
+  uint64_t swaps = 0;              // models adopted (~reload_weights, announces)
+  uint64_t withheld_scans = 0;     // ~stream: observations left unanswered at the step quota
 };
 
 class PolicyRos {
@@ -91,9 +102,10 @@ class PolicyRos {
   // Answers the pending scan once its odometry and episode message (same stamp) are in, or
   // right away where the sources do not stamp alike (a real vehicle).
   void tryAnswerPending();
-  void answerScan(const sensor_msgs::LaserScan& scan, bool unsynced);
+  void answerScan(sensor_msgs::LaserScan::ConstPtr scan, bool unsynced);
   bool sensorsSilent(const ros::Time& now, std::string* why) const;
   std::optional<EpisodeInfo> episodeFor(const ros::Time& stamp, Eigen::Vector3d* goal_map) const;
+  const uav_nav_msgs::EpisodeStep* exactEpisode(const ros::Time& stamp) const;
   bool goalInOdom(const Eigen::Vector3d& goal_map, Eigen::Vector3d* goal_odom);
   void adoptPendingModel();
   void resetMemory();
@@ -103,15 +115,33 @@ class PolicyRos {
   void fillSetpoint(geometry_msgs::TwistStamped& msg, const ros::Time& stamp,
                     const Action& setpoint) const;
   void recordLatency();
+  // ~stream: the outcome of the step waiting for this stamp's observation goes to the stream.
+  void joinOutcome(const ros::Time& stamp);
+  // ~stream: a new version or a larger quota may let the withheld observation be answered.
+  void onStreamWake();
+  void postToControl(std::function<void()> f);
 
   // ---- ~reload_weights thread ----
   bool onReloadWeights(uav_nav_msgs::ReloadWeights::Request& req,
                        uav_nav_msgs::ReloadWeights::Response& res);
   void onCollectRetired(const ros::SteadyTimerEvent& event);
+  std::unique_ptr<LoadedPolicy> loadAnnounced(const uav_nav_lcm::AnnounceInfo& info);
+  void onAnnouncedLoad(const uav_nav_lcm::AnnounceInfo& info);
+
+  // ---- construction ----
+  std::unique_ptr<AnnounceFollower> makeFollower() const;
+  // ~weights, or with ~stream and no ~weights the file of the trainer's first announce.
+  std::unique_ptr<LoadedPolicy> initialModel();
+
+  // ---- AnnounceFollower thread ----
+  void onAnnounceReceived(const uav_nav_lcm::AnnounceInfo& info);
 
   ros::NodeHandle nh_, pnh_;
   PolicyNodeParams params_;
   std::string odom_frame_, base_stabilized_frame_;
+  uav_nav_lcm::Key lcm_key_;                    // ~stream only
+  std::unique_ptr<AnnounceFollower> follower_;  // ~stream only; before swap_ (initialModel)
+  int stream_lstm_dim_ = -1;  // fixed by the first announced model; constructor, then reload thread
   ModelSwap<LoadedPolicy> swap_;
   GaussianSampler sampler_;
   EpisodeMemoryRule memory_rule_;
@@ -135,6 +165,7 @@ class PolicyRos {
   bool have_answer_ = false;
   bool answer_published_ = false;
   StepRecord record_;
+  bool record_latency_ = true;  // not for withheld answers: they waited for the trainer
   LatencyWindow latency_;
   PolicyCounters counters_;
   uint64_t nonfinite_at_last_diagnostics_ = 0;
@@ -152,6 +183,17 @@ class PolicyRos {
 
   ros::CallbackQueue reload_queue_;
   ros::AsyncSpinner reload_spinner_;
+
+  // ~stream, control thread
+  std::unique_ptr<lcm::LCM> stream_lcm_;  // publishing only (the follower has its own)
+  std::unique_ptr<uav_nav_lcm::LcmChunkPublisher> chunk_pub_;
+  std::unique_ptr<ExperienceStream> stream_;
+  sensor_msgs::LaserScan::ConstPtr withheld_scan_;
+  ros::Time last_joined_stamp_;
+  // ~stream, follower and reload threads: the (session, version) being loaded or loaded
+  std::mutex request_mutex_;
+  std::optional<std::pair<int64_t, int32_t>> requested_;
+  std::atomic<uint64_t> announced_loads_ok_{0}, announced_loads_refused_{0};
 };
 
 }  // namespace node

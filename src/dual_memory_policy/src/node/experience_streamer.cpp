@@ -1,0 +1,286 @@
+#include "experience_streamer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+
+namespace dual_memory_policy {
+namespace node {
+namespace lcmp = uav_nav_lcm;
+
+namespace {
+
+std::vector<uint8_t> readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot open " + path);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (f.bad()) throw std::runtime_error("cannot read " + path);
+  return bytes;
+}
+
+lcmp::EndReason terminalReason(const StepOutcome& o) {
+  if (o.reached_goal) return lcmp::EndReason::kReachedGoal;
+  if (o.out_of_bounds) return lcmp::EndReason::kOutOfBounds;
+  return lcmp::EndReason::kCrashed;  // the simulator's remaining terminal cause
+}
+
+}  // namespace
+
+WeightFile loadAnnouncedWeights(const lcmp::AnnounceInfo& info, int lstm_dim) {
+  const std::vector<uint8_t> bytes = readFile(info.path);
+  // Hash and parse the same bytes: the file cannot change between the two.
+  const lcmp::Digest actual = lcmp::sha256(bytes.data(), bytes.size());
+  if (actual != info.sha256) {
+    throw std::runtime_error(info.path + ": SHA-256 " + lcmp::toHex(actual.data(), actual.size()) +
+                             " differs from the announced " +
+                             lcmp::toHex(info.sha256.data(), info.sha256.size()));
+  }
+  WeightFile wf = WeightFile::fromBytes(bytes);
+  const ModelConfig& c = wf.config();
+  if (static_cast<int64_t>(c.policy_version) != info.version) {
+    throw std::runtime_error(info.path + ": the file holds policy version " +
+                             std::to_string(c.policy_version) + ", announced " +
+                             std::to_string(info.version));
+  }
+  if (c.obs_dim != kObsDim || c.act_dim != kActDim) {
+    throw std::runtime_error(info.path + ": observation/action size " + std::to_string(c.obs_dim) +
+                             "/" + std::to_string(c.act_dim) + ", the node's is " +
+                             std::to_string(kObsDim) + "/" + std::to_string(kActDim));
+  }
+  const int file_lstm = c.hasLstm() ? c.lstm_hidden : 0;
+  if (lstm_dim >= 0 && file_lstm != lstm_dim) {
+    throw std::runtime_error(info.path + ": LSTM size " + std::to_string(file_lstm) +
+                             " differs from the streamed model's " + std::to_string(lstm_dim));
+  }
+  return wf;
+}
+
+// ---- ExperienceStream ---------------------------------------------------------------------------
+
+ExperienceStream::ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink)
+    : producer_id_(producer_id),
+      run_id_(run_id),
+      sink_(std::move(sink)),
+      sequence_(std::make_shared<lcmp::SequenceCounter>()) {
+  if (!sink_) throw std::invalid_argument("ExperienceStream: empty sink");
+}
+
+void ExperienceStream::onPolicyAdopted(const AnnouncedVersion& announced, int lstm_dim) {
+  if (writer_ == nullptr) {
+    lcmp::ChunkWriterConfig wc;
+    wc.producer_id = producer_id_;
+    wc.run_id = run_id_;
+    wc.obs_dim = kObsDim;
+    wc.lstm_dim = lstm_dim;
+    lstm_dim_ = lstm_dim;
+    writer_ = std::make_unique<lcmp::ChunkWriter>(wc, [this](const uavnav::rollout_chunk& c) {
+      ++counters_.chunks;
+      sink_(c, announced_.session_id);
+    }, sequence_);
+  } else if (lstm_dim != lstm_dim_) {
+    throw std::invalid_argument("ExperienceStream: LSTM size " + std::to_string(lstm_dim) +
+                                " differs from the streamed model's " + std::to_string(lstm_dim_));
+  } else {
+    writer_->flush();  // the old version's steps leave signed with the old session
+  }
+  announced_ = announced;
+  lcmp::AnnounceInfo info;
+  info.session_id = announced.session_id;
+  info.version = announced.version;
+  info.quota = announced.quota;
+  gate_.onAnnounce(info);
+  flushed_ = false;
+  ++counters_.adoptions;
+}
+
+void ExperienceStream::onAnnounce(const lcmp::AnnounceInfo& info) {
+  if (writer_ == nullptr || info.session_id != announced_.session_id ||
+      info.version != announced_.version) {
+    return;
+  }
+  gate_.onAnnounce(info);
+}
+
+ExperienceStream::Joined ExperienceStream::observe(const StepOutcome* outcome) {
+  if (!pending_) return Joined::kNothing;
+  const Pending& p = *pending_;
+  if (outcome == nullptr || outcome->episode_id != p.episode.episode_id ||
+      outcome->step != p.episode.step + 1) {
+    breakEpisode();
+    return Joined::kBroken;
+  }
+  // The memory restarted at this step inside the episode (a swap, a reset after a fault).
+  if (p.memory_reset && writer_->episodeStep() > 0) writer_->resetMemory();
+  lcmp::StepRecord rec;
+  rec.obs = p.obs.data();
+  rec.u = p.u;
+  rec.log_prob = p.log_prob;
+  rec.value = p.value;
+  rec.reward = outcome->reward;
+  rec.reward_terms = outcome->reward_terms;
+  rec.collided = outcome->collided;
+  rec.terminated = outcome->terminated;
+  rec.truncated = outcome->truncated && !outcome->terminated;
+  rec.policy_version = p.version;
+  if (lstm_dim_ > 0) {
+    rec.lstm_h = p.lstm_h.data();
+    rec.lstm_c = p.lstm_c.data();
+  }
+  writer_->addStep(rec);
+  ++counters_.steps;
+  last_value_ = p.value;
+  spare_ = std::move(*pending_);
+  pending_.reset();
+  if (rec.terminated) {
+    writer_->endEpisode(terminalReason(*outcome), 0.0f);
+    writer_episode_.reset();
+    ++counters_.episodes;
+    return Joined::kEnded;
+  }
+  if (rec.truncated) {
+    awaits_bootstrap_ = true;
+    return Joined::kAwaitsBootstrap;
+  }
+  return Joined::kContinues;
+}
+
+bool ExperienceStream::continues(const EpisodeInfo& episode) const {
+  return writer_episode_ && *writer_episode_ == episode.episode_id && episode.step == next_step_;
+}
+
+bool ExperienceStream::needsMemoryReset(const EpisodeInfo& episode) const {
+  // Step 0 always starts with fresh memory (EpisodeMemoryRule).
+  return episode.step != 0 && !continues(episode);
+}
+
+bool ExperienceStream::mayAct() {
+  if (writer_ != nullptr && gate_.remaining() > 0) return true;
+  if (writer_ != nullptr && !flushed_) {
+    writer_->flush();
+    flushed_ = true;
+  }
+  return false;
+}
+
+void ExperienceStream::acted(const StepRecord& rec) {
+  if (writer_ == nullptr) throw std::logic_error("ExperienceStream::acted before any adopted policy");
+  if (awaits_bootstrap_) {
+    // The truncated episode's terminal value never came: V of its last step stands in.
+    writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_);
+    awaits_bootstrap_ = false;
+    writer_episode_.reset();
+    ++counters_.episodes;
+    ++counters_.breaks;
+  }
+  if (!rec.episode) {
+    breakEpisode();
+    return;
+  }
+  const EpisodeInfo& episode = *rec.episode;
+  if (!continues(episode)) {
+    if (!rec.memory_reset) {
+      // A chunk that starts here needs memory that starts here (its context would be wrong).
+      breakEpisode();
+      return;
+    }
+    writer_->beginEpisode(next_episode_id_++);  // an abandoned episode's held steps leave first
+    writer_episode_ = episode.episode_id;
+  }
+  Pending p = std::move(spare_);
+  p.obs = rec.obs;
+  p.u = rec.u;
+  p.log_prob = rec.log_prob;
+  p.value = rec.value;
+  p.version = static_cast<int32_t>(rec.policy_version);
+  p.episode = episode;
+  p.memory_reset = rec.memory_reset;
+  p.lstm_h.assign(rec.lstm_h_before.begin(), rec.lstm_h_before.end());
+  p.lstm_c.assign(rec.lstm_c_before.begin(), rec.lstm_c_before.end());
+  pending_ = std::move(p);
+  next_step_ = episode.step + 1;
+  gate_.consume(1);
+  flushed_ = false;
+}
+
+void ExperienceStream::terminalValue(float value) {
+  if (!awaits_bootstrap_) return;
+  awaits_bootstrap_ = false;
+  writer_->endEpisode(lcmp::EndReason::kTimeLimit, std::isfinite(value) ? value : last_value_);
+  writer_episode_.reset();
+  ++counters_.episodes;
+}
+
+void ExperienceStream::abandonPending() {
+  if (pending_) breakEpisode();
+}
+
+void ExperienceStream::breakEpisode() {
+  ++counters_.breaks;
+  if (pending_) {
+    spare_ = std::move(*pending_);
+    pending_.reset();
+  }
+  if (writer_ != nullptr) {
+    if (awaits_bootstrap_) {
+      writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_);
+      awaits_bootstrap_ = false;
+      ++counters_.episodes;
+    } else {
+      writer_->flush();
+    }
+  }
+  writer_episode_.reset();
+}
+
+void ExperienceStream::flush() {
+  if (writer_ != nullptr) writer_->flush();
+}
+
+// ---- AnnounceFollower ---------------------------------------------------------------------------
+
+AnnounceFollower::AnnounceFollower(const std::string& url, lcmp::Key key,
+                                   const std::string& channel, int64_t producer_id)
+    : lcm_(url), receiver_(std::move(key), channel, producer_id) {
+  if (!lcm_.good()) throw std::runtime_error("cannot open LCM " + url);
+  receiver_.subscribe(&lcm_);
+}
+
+AnnounceFollower::~AnnounceFollower() { stop(); }
+
+std::optional<lcmp::AnnounceInfo> AnnounceFollower::waitForAnnounce(double timeout_s) {
+  const int64_t before = receiver_.counters().accepted;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (receiver_.counters().accepted == before && std::chrono::steady_clock::now() < deadline) {
+    lcm_.handleTimeout(50);
+  }
+  if (receiver_.counters().accepted == before) return std::nullopt;
+  return receiver_.latest();
+}
+
+void AnnounceFollower::start(Callback on_announce) {
+  if (thread_.joinable()) throw std::logic_error("AnnounceFollower already started");
+  stop_ = false;
+  thread_ = std::thread(&AnnounceFollower::run, this, std::move(on_announce));
+}
+
+void AnnounceFollower::stop() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+void AnnounceFollower::run(Callback on_announce) {
+  int64_t seen = receiver_.counters().accepted;
+  while (!stop_) {
+    // The timeout bounds how long stop() waits.
+    if (lcm_.handleTimeout(100) <= 0) continue;
+    const int64_t accepted = receiver_.counters().accepted;
+    if (accepted == seen) continue;
+    seen = accepted;
+    if (const auto info = receiver_.latest()) on_announce(*info);
+  }
+}
+
+}  // namespace node
+}  // namespace dual_memory_policy

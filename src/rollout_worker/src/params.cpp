@@ -123,6 +123,7 @@ std::map<std::string, Setter> setters() {
   d("reward.stability_coeff", [](C& c) -> double& { return c.reward.stability_coeff; });
   d("reward.smoothness_coeff", [](C& c) -> double& { return c.reward.smoothness_coeff; });
   d("reward.progress_coeff", [](C& c) -> double& { return c.reward.progress_coeff; });
+  i("reward.progress_mode", [](C& c) -> int& { return c.reward.progress_mode; });
   d("reward.gamma", [](C& c) -> double& { return c.reward.gamma; });
   d("reward.crash_contact_s", [](C& c) -> double& { return c.reward.crash_contact_s; });
   d("reward.crash_tilt_rad", [](C& c) -> double& { return c.reward.crash_tilt_rad; });

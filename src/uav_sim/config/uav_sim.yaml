@@ -77,7 +77,8 @@ reward:                 # DESIGN 4.4
   stability_coeff: 1.0
   smoothness_coeff: 0.1
   progress_coeff: 10.0
-  gamma: 0.99
+  progress_mode: 0              # 0: k(d_{t-1} - d_t); 1: potential shaping k(d_{t-1} - gamma d_t), d = 0 at terminals
+  gamma: 0.99                   # progress_mode 1 only
   crash_contact_s: 0.5
   crash_tilt_rad: 1.0471975511965976       # 60 deg
   t_max_steps: 600

@@ -15,9 +15,13 @@ RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
   r.collision = in.collided ? p.collision_penalty : 0.0;
   r.stability = -p.stability_coeff * (in.roll_rad * in.roll_rad + in.pitch_rad * in.pitch_rad);
   r.smoothness = -p.smoothness_coeff * (in.velocity_world_mps - in.prev_velocity_world_mps).norm();
-  // Potential -k*d with potential 0 at terminal states: k*(d_{t-1} - gamma*d_t).
-  const double next_distance = in.terminated ? 0.0 : in.goal_distance_m;
-  r.progress = p.progress_coeff * (in.prev_goal_distance_m - p.gamma * next_distance);
+  if (p.progress_mode == 1) {
+    // Potential -k*d with potential 0 at terminal states: k*(d_{t-1} - gamma*d_t).
+    const double next_distance = in.terminated ? 0.0 : in.goal_distance_m;
+    r.progress = p.progress_coeff * (in.prev_goal_distance_m - p.gamma * next_distance);
+  } else {
+    r.progress = p.progress_coeff * (in.prev_goal_distance_m - in.goal_distance_m);
+  }
   return r;
 }
 

@@ -36,6 +36,9 @@ struct Simulator::Impl {
     if (substeps < 1 || std::abs(ratio - substeps) > 1e-9) {
       throw std::invalid_argument("physics_rate_hz must be an integer multiple of control_rate_hz");
     }
+    if (c.reward.progress_mode != 0 && c.reward.progress_mode != 1) {
+      throw std::invalid_argument("reward.progress_mode must be 0 (distance) or 1 (potential)");
+    }
     dt_s = 1.0 / c.physics_rate_hz;
   }
 

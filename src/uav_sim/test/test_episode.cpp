@@ -60,7 +60,9 @@ TEST(Episode, ClimbingAboveTheRoofIsOutOfBounds) {
 TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
   CustomEpisode ep = emptyCorridor();
   ep.goal_m = Eigen::Vector3d(4.0, 0.0, 1.5);
-  Simulator sim(SimConfig{});
+  SimConfig config;
+  config.reward.progress_mode = 1;
+  Simulator sim(config);
   sim.reset(ep, 43);
   StepInfo last;
   for (int k = 0; k < 200 && !last.done(); ++k) {
@@ -75,6 +77,35 @@ TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
   // Potential 0 at the terminal state: progress = k * d_{t-1}, which is positive and < k * (0.3 + one step).
   EXPECT_GT(last.reward.progress, 0.0);
   EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.45);
+}
+
+TEST(Episode, DistanceProgressUsesTheRealDistanceAtTheTerminalStep) {
+  CustomEpisode ep = emptyCorridor();
+  ep.goal_m = Eigen::Vector3d(4.0, 0.0, 1.5);
+  Simulator sim(SimConfig{});  // progress_mode 0 is the default
+  sim.reset(ep, 43);
+  double prev_d = (sim.state().position_m - ep.goal_m).norm();
+  double sum_progress = 0.0;
+  StepInfo last;
+  for (int k = 0; k < 200 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+    const double d = (sim.state().position_m - ep.goal_m).norm();
+    EXPECT_NEAR(last.reward.progress, sim.config().reward.progress_coeff * (prev_d - d), 1e-9);
+    sum_progress += last.reward.progress;
+    prev_d = d;
+  }
+  ASSERT_TRUE(last.reached_goal);
+  // Telescopes to k * (d_0 - d_T): no windfall at the terminal step.
+  const double d0 = (ep.start_m - ep.goal_m).norm();
+  EXPECT_NEAR(sum_progress, sim.config().reward.progress_coeff * (d0 - prev_d), 1e-6);
+  EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.15);
+}
+
+TEST(Episode, InvalidProgressModeIsRefused) {
+  SimConfig config;
+  config.reward.progress_mode = 2;
+  EXPECT_THROW(Simulator sim(config), std::invalid_argument);
 }
 
 TEST(Episode, TruncatesAtTmaxWithoutTerminating) {
@@ -98,6 +129,7 @@ TEST(Episode, TruncatesAtTmaxWithoutTerminating) {
 
 TEST(Episode, RewardTermsFollowTheirDefinitions) {
   SimConfig config;
+  config.reward.progress_mode = 1;  // the potential form; the distance form is checked above
   Simulator sim(config);
   const EpisodeStart start = sim.reset(1, 45);
   Eigen::Vector3d prev_v = Eigen::Vector3d::Zero();

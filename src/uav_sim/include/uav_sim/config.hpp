@@ -87,8 +87,14 @@ struct RewardParams {
   double crash_penalty = -200.0;       // crash or out of bounds (in addition to any event)
   double stability_coeff = 1.0;        // lambda_s * (roll^2 + pitch^2)
   double smoothness_coeff = 0.1;       // lambda_v * |v_t - v_{t-1}|
-  double progress_coeff = 10.0;        // k * (d_{t-1} - gamma * d_t)
-  double gamma = 0.99;
+  double progress_coeff = 10.0;        // k
+  // progress_mode 0 (default): k * (d_{t-1} - d_t), the real distance at terminal states too.
+  // progress_mode 1: DESIGN 4.4's potential-based shaping k * (d_{t-1} - gamma * d_t) with d = 0
+  // at terminal states. It is policy-invariant, so with an accurate critic it adds no signal,
+  // and it pays k * d_{t-1} for any termination (a crash far from the goal nets +k*d - 200):
+  // trained on the static layouts it taught nothing (docs/training.md).
+  int progress_mode = 0;
+  double gamma = 0.99;                 // used by progress_mode 1 only
   double crash_contact_s = 0.5;        // continuous contact this long -> crash
   double crash_tilt_rad = 60.0 * M_PI / 180.0;
   uint32_t t_max_steps = 600;

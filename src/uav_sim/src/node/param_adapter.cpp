@@ -77,6 +77,7 @@ void forEachField(SimConfig& c, Visitor&& visit) {
   visit("reward/stability_coeff", r.stability_coeff);
   visit("reward/smoothness_coeff", r.smoothness_coeff);
   visit("reward/progress_coeff", r.progress_coeff);
+  visit("reward/progress_mode", r.progress_mode);
   visit("reward/gamma", r.gamma);
   visit("reward/crash_contact_s", r.crash_contact_s);
   visit("reward/crash_tilt_rad", r.crash_tilt_rad);

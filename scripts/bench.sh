@@ -44,6 +44,10 @@ for name, torch_us in sorted(figures.items()):
                                      "value": round(ratio, 2), "unit": "ratio"}))
 PY
 
+# ---- trainer: LCM intake (sender and receiver on both cores) and the PPO update --------------------
+echo "== ${PYTHON} -m ppo_trainer.bench_trainer"
+"${PYTHON}" -m ppo_trainer.bench_trainer 2>&1 | tee -a "${LOG}"
+
 # ---- fast path (rollout_worker): rollout throughput and the 3M-step projection -------------------
 echo "== rollout workers (dual, 16 envs, fixed weights): one, then two at once"
 bash "${ROOT}/src/rollout_worker/bench/bench_rollout.sh" "${DEVEL}" "${ROOT}/catkin_ws/build" 2>&1 | tee -a "${LOG}"

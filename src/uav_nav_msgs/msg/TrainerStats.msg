@@ -7,6 +7,7 @@ uint64 steps                  # training steps so far
 uint32 batch_steps            # steps in this update's batch
 float64 steps_per_s           # training steps per wall second since the previous update (collection + update)
 float64 update_s              # wall time of the update itself
+float64 collect_steps_per_s   # batch_steps / (time since the previous update - update_s): the producers' rate
 uint32 episodes               # episodes finished since the previous update
 float64 success_rate          # of those episodes (NaN if none)
 float64 mean_return           # of those episodes, raw (NaN if none)

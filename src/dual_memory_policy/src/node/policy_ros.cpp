@@ -236,7 +236,8 @@ void PolicyRos::onScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     return;
   }
   last_scan_rx_ = receiptTime(msg->header.stamp);
-  if (pending_scan_) {
+  // The same stamp again is the simulator republishing a scan that waits for its partners.
+  if (pending_scan_ && pending_scan_->header.stamp != msg->header.stamp) {
     // A newer scan came before the older one's odometry or episode message: answer it now.
     ++counters_.unsynced_scans;
     answerScan(pending_scan_, true);

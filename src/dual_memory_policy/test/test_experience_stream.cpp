@@ -112,7 +112,6 @@ TEST(ExperienceStream, test_crash_and_out_of_bounds_end_with_their_reasons) {
     h.run(0, 3, 0);
     StepOutcome end = h.outcome(3);
     end.terminated = true;
-    end.crashed = !out;
     end.out_of_bounds = out;
     EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
     ASSERT_EQ(h.sent.size(), 1u);
@@ -205,7 +204,6 @@ TEST(ExperienceStream, test_new_version_mid_episode_continues_it_with_memory_sta
   h.stream.acted(h.record(4, 3, false));
   StepOutcome end = h.outcome(5);
   end.terminated = true;
-  end.crashed = true;
   h.stream.observe(&end);
   ASSERT_EQ(h.sent.size(), 2u);
   EXPECT_EQ(h.sent[0].session_id, 5);
@@ -242,7 +240,6 @@ TEST(ExperienceStream, test_missing_outcome_abandons_the_episode_and_restarts_wi
   EXPECT_EQ(h.stream.quotaRemaining(), quota - 1);
   StepOutcome end = h.outcome(5);
   end.terminated = true;
-  end.crashed = true;
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
   ASSERT_EQ(h.sent.size(), 2u);
   EXPECT_NE(h.sent[1].chunk.episode_id, h.sent[0].chunk.episode_id);

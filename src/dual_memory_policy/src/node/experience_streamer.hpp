@@ -44,8 +44,7 @@ struct StepOutcome {
   bool collided = false;
   bool terminated = false;
   bool truncated = false;
-  bool reached_goal = false;
-  bool crashed = false;
+  bool reached_goal = false;  // the causes of `terminated`; a crash is the remaining one
   bool out_of_bounds = false;
 };
 
@@ -109,7 +108,6 @@ class ExperienceStream {
   bool hasPolicy() const { return writer_ != nullptr; }
   int64_t quotaRemaining() const { return writer_ ? gate_.remaining() : 0; }
   int32_t version() const { return announced_.version; }
-  int64_t sessionId() const { return announced_.session_id; }
   const StreamCounters& counters() const { return counters_; }
 
  private:

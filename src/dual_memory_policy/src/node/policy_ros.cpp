@@ -96,7 +96,6 @@ StepOutcome outcomeOf(const uav_nav_msgs::EpisodeStep& m) {
   o.terminated = m.terminated;
   o.truncated = m.truncated;
   o.reached_goal = m.reached_goal;
-  o.crashed = m.crashed;
   o.out_of_bounds = m.out_of_bounds;
   return o;
 }

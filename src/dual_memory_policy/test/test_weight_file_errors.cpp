@@ -261,6 +261,46 @@ TEST(WeightFileLoad, test_missing_file_is_refused_naming_the_path) {
   }
 }
 
+// An announced file: its whole-file SHA-256 and version must match the announce.
+class WeightFileAnnounced : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = std::string(DMP_TEST_DATA_DIR) + "/dual_gate.uavw";
+    const Bytes b = readFile("dual_gate");
+    sha_ = dmp::sha256Hex(b.data(), b.size());
+    version_ = json::parse(headerText(b))["policy_version"].get<int64_t>();
+  }
+  std::string path_, sha_;
+  int64_t version_ = 0;
+};
+
+TEST_F(WeightFileAnnounced, test_matching_sha_and_version_are_accepted) {
+  EXPECT_EQ(dmp::WeightFile::loadAnnounced(path_, sha_, version_).config().policy_version, version_);
+}
+
+TEST_F(WeightFileAnnounced, test_other_sha_is_refused_naming_path_and_both_digests) {
+  const std::string other(64, '0');
+  try {
+    dmp::WeightFile::loadAnnounced(path_, other, version_);
+    ADD_FAILURE() << "accepted";
+  } catch (const dmp::WeightFileError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find(path_ + ": SHA-256 " + sha_ + " differs from the announced " + other), 0u) << what;
+  }
+}
+
+TEST_F(WeightFileAnnounced, test_other_version_is_refused_naming_both_versions) {
+  try {
+    dmp::WeightFile::loadAnnounced(path_, sha_, version_ + 1);
+    ADD_FAILURE() << "accepted";
+  } catch (const dmp::WeightFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds policy version " + std::to_string(version_) + ", announced " +
+                                         std::to_string(version_ + 1)),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(WeightFileSha, test_sha256_of_known_string) {
   const std::string abc = "abc";
   EXPECT_EQ(dmp::sha256Hex(reinterpret_cast<const uint8_t*>(abc.data()), abc.size()),

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <iterator>
 #include <stdexcept>
 
 #include "dual_memory_policy/weight_file.hpp"
@@ -24,13 +22,6 @@ struct RolloutWorker::Loaded {
 
 namespace {
 
-std::vector<uint8_t> readFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot open " + path);
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (f.bad()) throw std::runtime_error("cannot read " + path);
-  return bytes;
-}
 
 uint64_t simSeed(const WorkerParams& p) {
   // Workers of one run differ by producer id; 1000003 keeps their seed ranges apart for ~1M
@@ -72,26 +63,9 @@ std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& pa
     if (error != nullptr) *error = path + ": " + why;
     return nullptr;
   };
-  std::vector<uint8_t> bytes;
   try {
-    bytes = readFile(path);
-  } catch (const std::exception& e) {
-    return refuse(e.what());
-  }
-  // Hash and parse the same bytes: the file cannot change between the two.
-  const lcmp::Digest actual = lcmp::sha256(bytes.data(), bytes.size());
-  if (actual != sha256) {
-    return refuse("SHA-256 " + lcmp::toHex(actual.data(), actual.size()) + " differs from the announced " +
-                  lcmp::toHex(sha256.data(), sha256.size()));
-  }
-  try {
-    const dmp::WeightFile wf = dmp::WeightFile::fromBytes(bytes);
+    const dmp::WeightFile wf = dmp::WeightFile::loadAnnounced(path, lcmp::toHex(sha256.data(), sha256.size()), version);
     const dmp::ModelConfig& c = wf.config();
-    if (static_cast<int64_t>(c.policy_version) != version) {
-      return refuse("the file holds policy version " + std::to_string(c.policy_version) + ", announced " +
-                    std::to_string(version));
-    }
-    if (c.obs_dim != dmp::kObsDim || c.act_dim != dmp::kActDim) return refuse("observation/action size differs");
     for (int i = 0; i < dmp::kActDim; ++i) {
       if (std::abs(c.action_limits[static_cast<size_t>(i)] - limits_[static_cast<size_t>(i)]) > 1e-6f) {
         return refuse("action limit " + std::to_string(i) + " is " + std::to_string(c.action_limits[static_cast<size_t>(i)]) +
@@ -111,6 +85,9 @@ std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& pa
     loaded->policy = std::make_unique<dmp::PolicyBatch>(wf, num_envs_);
     loaded->lstm_dim = lstm_dim;
     return loaded;
+  } catch (const dmp::WeightFileError& e) {  // names the path itself
+    if (error != nullptr) *error = e.what();
+    return nullptr;
   } catch (const std::exception& e) {
     return refuse(e.what());
   }

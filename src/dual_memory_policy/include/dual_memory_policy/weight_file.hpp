@@ -36,6 +36,11 @@ class WeightFile {
   static WeightFile load(const std::string& path);
   // Same checks on a file's bytes.
   static WeightFile fromBytes(const std::vector<uint8_t>& bytes);
+  // A file a trainer announced with the SHA-256 (hex) of the whole file and its policy version:
+  // hashes and parses the same bytes (the file cannot change in between), checks the version
+  // and the observation/action sizes, then everything load() checks. The producers' one way of
+  // adopting an announced file.
+  static WeightFile loadAnnounced(const std::string& path, const std::string& sha256_hex, int64_t version);
 
   const ModelConfig& config() const { return config_; }
   const std::string& sha256Hex() const { return sha256_hex_; }

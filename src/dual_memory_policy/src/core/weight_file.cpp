@@ -401,12 +401,40 @@ const Tensor& WeightFile::tensor(const std::string& name) const {
   return it->second;
 }
 
-WeightFile WeightFile::load(const std::string& path) {
+namespace {
+
+std::vector<uint8_t> readWeightFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail("cannot open weight file \"" + path + "\": " + std::strerror(errno));
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) fail("cannot read weight file \"" + path + "\"");
-  return fromBytes(bytes);
+  return bytes;
+}
+
+}  // namespace
+
+WeightFile WeightFile::load(const std::string& path) { return fromBytes(readWeightFileBytes(path)); }
+
+WeightFile WeightFile::loadAnnounced(const std::string& path, const std::string& sha256_hex, int64_t version) {
+  const std::vector<uint8_t> bytes = readWeightFileBytes(path);  // its errors name the path
+  try {
+    const std::string actual = dual_memory_policy::sha256Hex(bytes.data(), bytes.size());
+    if (actual != sha256_hex) fail("SHA-256 " + actual + " differs from the announced " + sha256_hex);
+    WeightFile file = parseAndCheckStructure(bytes);
+    const ModelConfig& c = file.config();
+    if (static_cast<int64_t>(c.policy_version) != version) {
+      fail("the file holds policy version " + std::to_string(c.policy_version) + ", announced " +
+           std::to_string(version));
+    }
+    if (c.obs_dim != kObsDim || c.act_dim != kActDim) {
+      fail("observation/action size " + std::to_string(c.obs_dim) + "/" + std::to_string(c.act_dim) +
+           ", expected " + std::to_string(kObsDim) + "/" + std::to_string(kActDim));
+    }
+    file.checkReferenceReplay();
+    return file;
+  } catch (const WeightFileError& e) {
+    fail(path + ": " + e.what());
+  }
 }
 
 WeightFile WeightFile::fromBytes(const std::vector<uint8_t>& bytes) {

@@ -2,8 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
-#include <iterator>
 #include <stdexcept>
 
 namespace dual_memory_policy {
@@ -11,14 +9,6 @@ namespace node {
 namespace lcmp = uav_nav_lcm;
 
 namespace {
-
-std::vector<uint8_t> readFile(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot open " + path);
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (f.bad()) throw std::runtime_error("cannot read " + path);
-  return bytes;
-}
 
 lcmp::EndReason terminalReason(const StepOutcome& o) {
   if (o.reached_goal) return lcmp::EndReason::kReachedGoal;
@@ -29,26 +19,9 @@ lcmp::EndReason terminalReason(const StepOutcome& o) {
 }  // namespace
 
 WeightFile loadAnnouncedWeights(const lcmp::AnnounceInfo& info, int lstm_dim) {
-  const std::vector<uint8_t> bytes = readFile(info.path);
-  // Hash and parse the same bytes: the file cannot change between the two.
-  const lcmp::Digest actual = lcmp::sha256(bytes.data(), bytes.size());
-  if (actual != info.sha256) {
-    throw std::runtime_error(info.path + ": SHA-256 " + lcmp::toHex(actual.data(), actual.size()) +
-                             " differs from the announced " +
-                             lcmp::toHex(info.sha256.data(), info.sha256.size()));
-  }
-  WeightFile wf = WeightFile::fromBytes(bytes);
+  WeightFile wf = WeightFile::loadAnnounced(
+      info.path, lcmp::toHex(info.sha256.data(), info.sha256.size()), info.version);
   const ModelConfig& c = wf.config();
-  if (static_cast<int64_t>(c.policy_version) != info.version) {
-    throw std::runtime_error(info.path + ": the file holds policy version " +
-                             std::to_string(c.policy_version) + ", announced " +
-                             std::to_string(info.version));
-  }
-  if (c.obs_dim != kObsDim || c.act_dim != kActDim) {
-    throw std::runtime_error(info.path + ": observation/action size " + std::to_string(c.obs_dim) +
-                             "/" + std::to_string(c.act_dim) + ", the node's is " +
-                             std::to_string(kObsDim) + "/" + std::to_string(kActDim));
-  }
   const int file_lstm = c.hasLstm() ? c.lstm_hidden : 0;
   if (lstm_dim >= 0 && file_lstm != lstm_dim) {
     throw std::runtime_error(info.path + ": LSTM size " + std::to_string(file_lstm) +

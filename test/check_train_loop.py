@@ -124,8 +124,11 @@ class TrainLoopTest(unittest.TestCase):
         for key in ("stream_breaks", "chunk_publish_failures", "announced_loads_refused", "memory_gaps",
                     "unsynced_scans", "nonfinite_outputs", "announces_bad_tag"):
             self.assertEqual(self.diag_value(key), 0, f"policy_node {key} = {self.diag_value(key)}")
-        for v in range(1, UPDATES + 1):
-            self.assertTrue(os.path.isfile(os.path.join(out_dir, "weights", f"policy_{v:06d}.uavw")))
+        # The file the node flies is on disk (the trainer prunes all but its newest few, and it may
+        # have gone on past UPDATES while the check ran).
+        flying = self.diag_value("policy_version")
+        self.assertGreaterEqual(flying, UPDATES)
+        self.assertTrue(os.path.isfile(os.path.join(out_dir, "weights", f"policy_{flying:06d}.uavw")))
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "uav_sim/config_fields.hpp"
 #include "uav_sim/simulator.hpp"
 
 namespace rollout_worker {
@@ -41,6 +42,19 @@ int64_t toInt(const std::string& name, const std::string& v) {
   } catch (const std::logic_error&) {
     bad(name, v, "not an integer");
   }
+}
+
+// SimConfig fields by type, with the ranges of uav_sim/config_fields.hpp.
+void setSimField(double& field, const std::string& k, const std::string& v) { field = toDouble(k, v); }
+void setSimField(int& field, const std::string& k, const std::string& v) {
+  const int64_t x = toInt(k, v);
+  if (x < 0) bad(k, v, "must be >= 0");
+  field = static_cast<int>(x);
+}
+void setSimField(uint32_t& field, const std::string& k, const std::string& v) {
+  const int64_t x = toInt(k, v);
+  if (x < 1) bad(k, v, "must be >= 1");
+  field = static_cast<uint32_t>(x);
 }
 
 bool toBool(const std::string& name, const std::string& v) {
@@ -92,51 +106,18 @@ std::map<std::string, Setter> setters() {
   s["print_stats"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.print_stats = toBool(k, v); };
   s["deterministic"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.deterministic = toBool(k, v); };
 
-  // Doubles and integers of uav_sim::SimConfig, named as in uav_sim.yaml.
-  auto d = [&](const std::string& n, std::function<double&(uav_sim::SimConfig&)> field) {
-    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
-      field(p.sim) = toDouble(k, v);
+  // Every numeric SimConfig field (uav_sim/config_fields.hpp), "vehicle/mass_kg" -> "sim.vehicle.mass_kg".
+  // A setter finds its field by name in the target config; parameters are set once, at start-up.
+  uav_sim::SimConfig names;
+  uav_sim::forEachConfigField(names, [&s](const std::string& name, auto&) {
+    std::string dotted = name;
+    for (char& ch : dotted) ch = ch == '/' ? '.' : ch;
+    s["sim." + dotted] = [name](WorkerParams& p, const std::string& k, const std::string& v) {
+      uav_sim::forEachConfigField(p.sim, [&](const std::string& n, auto& field) {
+        if (n == name) setSimField(field, k, v);
+      });
     };
-  };
-  auto u = [&](const std::string& n, std::function<uint32_t&(uav_sim::SimConfig&)> field) {
-    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
-      const int64_t x = toInt(k, v);
-      if (x < 1) bad(k, v, "must be >= 1");
-      field(p.sim) = static_cast<uint32_t>(x);
-    };
-  };
-  auto i = [&](const std::string& n, std::function<int&(uav_sim::SimConfig&)> field) {
-    s["sim." + n] = [field](WorkerParams& p, const std::string& k, const std::string& v) {
-      const int64_t x = toInt(k, v);
-      if (x < 0) bad(k, v, "must be >= 0");
-      field(p.sim) = static_cast<int>(x);
-    };
-  };
-  using C = uav_sim::SimConfig;
-  d("physics_rate_hz", [](C& c) -> double& { return c.physics_rate_hz; });
-  d("control_rate_hz", [](C& c) -> double& { return c.control_rate_hz; });
-  d("lidar.noise_sd_m", [](C& c) -> double& { return c.lidar.noise_sd_m; });
-  d("reward.goal_reward", [](C& c) -> double& { return c.reward.goal_reward; });
-  d("reward.goal_radius_m", [](C& c) -> double& { return c.reward.goal_radius_m; });
-  d("reward.collision_penalty", [](C& c) -> double& { return c.reward.collision_penalty; });
-  d("reward.crash_penalty", [](C& c) -> double& { return c.reward.crash_penalty; });
-  d("reward.stability_coeff", [](C& c) -> double& { return c.reward.stability_coeff; });
-  d("reward.smoothness_coeff", [](C& c) -> double& { return c.reward.smoothness_coeff; });
-  d("reward.progress_coeff", [](C& c) -> double& { return c.reward.progress_coeff; });
-  i("reward.progress_mode", [](C& c) -> int& { return c.reward.progress_mode; });
-  d("reward.gamma", [](C& c) -> double& { return c.reward.gamma; });
-  d("reward.crash_contact_s", [](C& c) -> double& { return c.reward.crash_contact_s; });
-  d("reward.crash_tilt_rad", [](C& c) -> double& { return c.reward.crash_tilt_rad; });
-  u("reward.t_max_steps", [](C& c) -> uint32_t& { return c.reward.t_max_steps; });
-  d("world.length_m", [](C& c) -> double& { return c.world.length_m; });
-  d("world.width_m", [](C& c) -> double& { return c.world.width_m; });
-  d("world.height_m", [](C& c) -> double& { return c.world.height_m; });
-  d("world.start_x_m", [](C& c) -> double& { return c.world.start_x_m; });
-  d("world.goal_x_m", [](C& c) -> double& { return c.world.goal_x_m; });
-  d("world.start_altitude_m", [](C& c) -> double& { return c.world.start_altitude_m; });
-  d("world.obstacle_density_per_m2", [](C& c) -> double& { return c.world.obstacle_density_per_m2; });
-  i("world.moving_obstacle_count", [](C& c) -> int& { return c.world.moving_obstacle_count; });
-  d("world.moving_obstacle_speed_mps", [](C& c) -> double& { return c.world.moving_obstacle_speed_mps; });
+  });
   return s;
 }
 

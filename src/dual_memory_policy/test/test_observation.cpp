@@ -1,5 +1,5 @@
-// The 369-float observation from known geometry: scan handling and resampling, the
-// base_stabilized velocity and goal, the gravity vector of a yawed/tilted vehicle.
+// The 371-float observation (v2) from known geometry: scan handling and resampling, the
+// base_stabilized velocity and goal, the gravity vector of a yawed/tilted vehicle, altitude.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,13 +32,17 @@ dmp::Quaternion ypr(double yaw, double pitch, double roll) {
   return q;  // converts in this translation unit
 }
 
+// goal_stab_m: the goal relative to the vehicle in base_stabilized, in metres.
 void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const Eigen::Vector3d& g,
-                const Eigen::Vector3d& goal) {
+                const Eigen::Vector3d& goal_stab_m, double altitude_m) {
+  const Eigen::Vector3d unit = goal_stab_m.normalized();
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(obs[360 + i], vel[i], 1e-6) << "velocity " << i;
     EXPECT_NEAR(obs[363 + i], g[i], 1e-6) << "gravity " << i;
-    EXPECT_NEAR(obs[366 + i], goal[i], 1e-6) << "goal " << i;
+    EXPECT_NEAR(obs[366 + i], unit[i], 1e-6) << "goal direction " << i;
   }
+  EXPECT_NEAR(obs[369], std::min(goal_stab_m.norm(), 30.0) / 30.0, 1e-6) << "goal distance";
+  EXPECT_NEAR(obs[370], altitude_m / 5.0, 1e-6) << "altitude";
 }
 
 TEST(Observation, test_scan_special_values_and_scaling_of_level_vehicle) {
@@ -62,7 +66,7 @@ TEST(Observation, test_scan_special_values_and_scaling_of_level_vehicle) {
   EXPECT_FLOAT_EQ(obs[5], 1.0f);
   EXPECT_FLOAT_EQ(obs[6], 0.012f);
   for (int i = 7; i < 360; ++i) EXPECT_FLOAT_EQ(obs[i], 0.5f) << "beam " << i;
-  expectTail(obs, {0.5, -0.5, 0.2}, {0, 0, -1}, {1.0, 0.5, 0.1});
+  expectTail(obs, {0.5, -0.5, 0.2}, {0, 0, -1}, {30.0, 15.0, 3.0}, 0.0);  // 33.7 m: clipped to 1
 }
 
 TEST(Observation, test_standard_layout_maps_each_beam_to_its_own_bin) {
@@ -134,7 +138,7 @@ TEST(Observation, test_yawed_vehicle_sees_goal_and_velocity_in_base_stabilized) 
   dmp::Observation obs;
   dmp::buildObservation(standardScan(ranges), vehicle, {2.0, 13.0, 1.0}, kLimits, obs);
   // Goal 12 m along odom +y is 12 m straight ahead; forward flight stays forward.
-  expectTail(obs, {0.5, 0.0, 0.0}, {0, 0, -1}, {0.4, 0.0, 0.0});
+  expectTail(obs, {0.5, 0.0, 0.0}, {0, 0, -1}, {12.0, 0.0, 0.0}, 1.0);
 }
 
 TEST(Observation, test_pitched_vehicle_reports_gravity_in_body_and_level_velocity) {
@@ -147,7 +151,7 @@ TEST(Observation, test_pitched_vehicle_reports_gravity_in_body_and_level_velocit
   dmp::buildObservation(standardScan(ranges), vehicle, {3.0, 0.0, 0.0}, kLimits, obs);
   // Body x points forward and down: in base_stabilized that is (cos, 0, -sin).
   expectTail(obs, {std::cos(pitch) / 3.0, 0.0, -std::sin(pitch)},
-             {std::sin(pitch), 0.0, -std::cos(pitch)}, {0.1, 0.0, 0.0});
+             {std::sin(pitch), 0.0, -std::cos(pitch)}, {3.0, 0.0, 0.0}, 0.0);
 }
 
 TEST(Observation, test_yawed_and_rolled_vehicle_keeps_goal_frame_yaw_only) {
@@ -164,7 +168,23 @@ TEST(Observation, test_yawed_and_rolled_vehicle_keeps_goal_frame_yaw_only) {
   dmp::buildObservation(standardScan(ranges), vehicle, goal, kLimits, obs);
   // Roll does not turn the goal vector; body +y (left, rolled) is (0, cos, sin) when level.
   expectTail(obs, {0.0, std::cos(roll), std::sin(roll)}, {0.0, -std::sin(roll), -std::cos(roll)},
-             goal_in_stab / 30.0);
+             goal_in_stab, 1.0);
+}
+
+TEST(Observation, test_goal_within_a_millimetre_has_no_direction_and_altitude_is_odom_z) {
+  dmp::VehicleView vehicle;
+  vehicle.orientation = ypr(0.7, 0.1, -0.1);
+  vehicle.position_m = {28.5, 0.2, 1.5};
+  std::vector<float> ranges(360, 2.5f);
+  dmp::Observation obs;
+  dmp::buildObservation(standardScan(ranges), vehicle, {28.5, 0.2, 1.5005}, kLimits, obs);
+  EXPECT_EQ(obs[366], 0.0f);
+  EXPECT_EQ(obs[367], 0.0f);
+  EXPECT_EQ(obs[368], 0.0f);
+  EXPECT_NEAR(obs[369], 0.0005 / 30.0, 1e-8);
+  EXPECT_NEAR(obs[370], 0.3, 1e-7);
+  dmp::buildObservation(standardScan(ranges), vehicle, {28.5, 0.2, 1.503}, kLimits, obs);
+  EXPECT_NEAR(obs[368], 1.0, 1e-6);  // 3 mm straight up: a unit vector again
 }
 
 TEST(Observation, test_yaw_of_quaternion_ignores_roll_and_pitch) {

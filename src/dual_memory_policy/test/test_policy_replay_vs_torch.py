@@ -38,9 +38,9 @@ def binary() -> Path:
 
 def long_stream(rows: int, starts: List[int], seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    x = np.zeros((rows, 370), dtype=np.float32)
+    x = np.zeros((rows, 372), dtype=np.float32)
     x[:, 1:361] = rng.uniform(0.0, 1.0, (rows, 360))
-    x[:, 361:] = rng.normal(0.0, 0.5, (rows, 9))
+    x[:, 361:] = rng.normal(0.0, 0.5, (rows, 11))
     x[starts, 0] = 1.0
     return x
 
@@ -90,9 +90,9 @@ def test_policy_replay_resets_at_t_max_like_a_new_episode(binary, weights, tmp_p
 
 @pytest.mark.parametrize("make,fragment", [
     (lambda x: x.astype(np.float64), "float32"),
-    (lambda x: x[:, :369], "must have shape (T >= 1, 370)"),
+    (lambda x: x[:, :371], "must have shape (T >= 1, 372)"),
     (lambda x: np.where(np.arange(x.shape[0])[:, None] == 5, 0.5, x).astype(np.float32), "column 0 (episode start)"),
-    (lambda x: np.where(np.arange(370)[None, :] == 42, np.nan, x).astype(np.float32), "is not finite"),
+    (lambda x: np.where(np.arange(372)[None, :] == 42, np.nan, x).astype(np.float32), "is not finite"),
 ])
 def test_policy_replay_refuses_bad_input_naming_the_fault(binary, weights, tmp_path, make, fragment):
     np.save(tmp_path / "bad.npy", make(long_stream(20, [0], seed=5)))

@@ -159,10 +159,10 @@ TEST_F(WeightFileErrors, test_renamed_tensor_is_refused_naming_missing_and_unexp
 
 TEST_F(WeightFileErrors, test_wrong_shape_is_refused_naming_expected_and_found) {
   for (json& t : header_["tensors"]) {
-    if (t["name"] == "encoder.0.weight") t["shape"] = {369, 256};  // same byte count
+    if (t["name"] == "encoder.0.weight") t["shape"] = {371, 256};  // same byte count
   }
   expectRefused(withHeader(good_, header_),
-                {"tensor \"encoder.0.weight\": expected shape [256, 369], found [369, 256]"});
+                {"tensor \"encoder.0.weight\": expected shape [256, 371], found [371, 256]"});
 }
 
 TEST_F(WeightFileErrors, test_nan_weight_is_refused_naming_the_tensor) {
@@ -232,9 +232,16 @@ TEST_F(WeightFileErrors, test_fusion_that_does_not_match_the_tensors_is_refused)
                 {"missing tensor \"fuse.bias\"", "unexpected tensor \"gate.weight\""});
 }
 
-TEST_F(WeightFileErrors, test_observation_size_other_than_369_is_refused) {
+TEST_F(WeightFileErrors, test_observation_size_other_than_371_is_refused) {
   header_["obs_dim"] = 370;
-  expectRefused(withHeader(good_, header_), {"\"obs_dim\" is 370, this format needs 369"});
+  expectRefused(withHeader(good_, header_), {"\"obs_dim\" is 370, this format needs 371"});
+}
+
+TEST_F(WeightFileErrors, test_other_observation_version_is_refused_naming_both) {
+  header_["obs_version"] = 3;
+  expectRefused(withHeader(good_, header_), {"observation version 3, this build reads version 2"});
+  header_.erase("obs_version");  // a file from before the layout was versioned
+  expectRefused(withHeader(good_, header_), {"observation version 1, this build reads version 2"});
 }
 
 TEST_F(WeightFileErrors, test_lax_reference_tolerance_is_refused) {

@@ -5,6 +5,9 @@ fusion: null             # dual only: gate (default) | sum | concat
 window: 64               # attention window W
 t_max: 600
 action_limits: [3.0, 1.0, 1.0, 1.0]
+log_std_init: -1.0       # sigma ~0.37 at the start (docs/design.md, action); clamped below
+log_std_min: -5.0
+log_std_max: 0.0
 
 steps_per_update: 2048   # rollout length
 total_steps: 3000000

@@ -9,10 +9,11 @@ import numpy as np
 
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.lcm_codec import Chunk
+from ppo_trainer.observation import OBS_DIM
 
 
 def make_chunk(first_step: int = 0, n: int = 32, producer_id: int = 1, run_id: int = 1, episode_id: int = 0,
-               sequence: int = 0, version: int = 0, obs_dim: int = 369, end_reason: int = codec.END_NONE,
+               sequence: int = 0, version: int = 0, obs_dim: int = OBS_DIM, end_reason: int = codec.END_NONE,
                bootstrap: float = math.nan, memory_start: int = 0, lstm_dim: int = 128,
                reward: float = 1.0, seed: Optional[int] = None) -> Chunk:
     """Observation row t holds the episode step index in column 0 (and noise elsewhere), so a

@@ -46,7 +46,7 @@ def test_open_segment_needs_a_finite_bootstrap():
 
 def batch_of(chunks, gamma=0.9, lam=0.8):
     model = PolicyNet(PolicyConfig(variant="mlp"))
-    sb = SegmentBuilder(369, 0)
+    sb = SegmentBuilder(371, 0)
     for c in chunks:
         sb.add(c, True)
     return build_batch(sb.take(0), model, None, PPOConfig(gamma=gamma, gae_lambda=lam))

@@ -55,7 +55,7 @@ def test_chunk_round_trip_keeps_every_field_and_fits_one_datagram():
                  "truncated", "lstm_h", "lstm_c"):
         np.testing.assert_array_equal(getattr(d, name), getattr(c, name), err_msg=name)
     assert d.bootstrap_value == 2.5
-    assert d.obs.dtype == np.float32 and d.obs.shape == (32, 369)
+    assert d.obs.dtype == np.float32 and d.obs.shape == (32, 371)
     assert not d.obs.flags.owndata  # a view of the payload: one numpy call, no copy per value
 
 
@@ -89,7 +89,8 @@ def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():
 
 def test_announce_round_trip_and_quota_for_listed_and_unlisted_producers():
     a = codec.Announce(version=7, sha256=hashlib.sha256(b"w").digest(), path="/tmp/p.uavw", training_step=99,
-                       default_quota=100, quotas={5: 600, 2: 300}, blob_size=1234, blob_pieces=0)
+                       default_quota=100, quotas={5: 600, 2: 300}, blob_size=1234, blob_pieces=0,
+                       curriculum_stage=2, goal_radius_m=0.6)
     d = codec.decode_announce(codec.encode_announce(a))
     assert d == a
     assert d.quota_for(5) == 600 and d.quota_for(42) == 100

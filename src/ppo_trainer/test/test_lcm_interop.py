@@ -56,7 +56,7 @@ def test_cpp_signed_chunks_verify_and_decode_in_python(key_file):
     assert [c.sequence for c in chunks] == [0, 1, 2]
     t = np.arange(steps, dtype=np.float32)
     obs = np.concatenate([c.obs for c in chunks])
-    np.testing.assert_array_equal(obs, t[:, None] + np.arange(369, dtype=np.float32)[None] / np.float32(1000))
+    np.testing.assert_array_equal(obs, t[:, None] + np.arange(371, dtype=np.float32)[None] / np.float32(1000))
     u = np.concatenate([c.u for c in chunks])
     np.testing.assert_allclose(u[:, 0], t / 100, rtol=1e-6)
     np.testing.assert_array_equal(np.concatenate([c.value for c in chunks]), t)

@@ -36,7 +36,7 @@ def episode_steps(starts: torch.Tensor, first_step: int = 0) -> torch.Tensor:
 
 def observations(bsz: int, seq: int, seed: int) -> torch.Tensor:
     gen = torch.Generator().manual_seed(seed)
-    obs = torch.rand(bsz, seq, 369, generator=gen)
+    obs = torch.rand(bsz, seq, 371, generator=gen)
     obs[..., 360:] = obs[..., 360:] * 2.0 - 1.0
     return obs
 
@@ -146,7 +146,7 @@ def test_context_shorter_than_window_when_episode_began_inside_it():
     st = model.initial_state()
     stream(model, obs[0, :t0], starts[0, :t0], st)
     n_ctx = 30
-    ctx_obs = torch.zeros(1, n_ctx, 369)
+    ctx_obs = torch.zeros(1, n_ctx, 371)
     ctx_obs[0, -t0:] = obs[0, :t0]
     ctx_starts = torch.zeros(1, n_ctx, dtype=torch.bool)
     ctx_starts[0, n_ctx - t0] = True  # the episode's first step; the zeros before it are padding
@@ -229,7 +229,7 @@ def test_log_std_is_clamped_to_bounds():
 def test_fresh_init_follows_cleanrl():
     torch.manual_seed(0)
     model = PolicyNet(PolicyConfig(variant="dual", fusion="gate"))
-    enc = model.encoder[0].weight  # (256, 369): orthonormal rows scaled by sqrt(2)
+    enc = model.encoder[0].weight  # (256, 371): orthonormal rows scaled by sqrt(2)
     assert torch.allclose(enc @ enc.T, 2.0 * torch.eye(256), atol=1e-4)
     gate = model.gate.weight  # (128, 256)
     assert torch.allclose(gate @ gate.T, 2.0 * torch.eye(128), atol=1e-4)
@@ -240,13 +240,13 @@ def test_fresh_init_follows_cleanrl():
                 model.actor_mean, model.critic):
         assert float(lin.bias.abs().max()) == 0.0
     assert float(model.actor_logstd.abs().max()) == 0.0
-    assert torch.equal(model.obs_mean, torch.zeros(369)) and torch.equal(model.obs_std, torch.ones(369))
+    assert torch.equal(model.obs_mean, torch.zeros(371)) and torch.equal(model.obs_std, torch.ones(371))
     a, b = (layer.self_attn.in_proj_weight for layer in model.transformer.layers)
     assert not torch.equal(a, b)
 
 
 def test_param_counts_match_hand_formula():
-    enc = (369 * 256 + 256) + (256 * 128 + 128)
+    enc = (371 * 256 + 256) + (256 * 128 + 128)
     lstm = 4 * 128 * (128 + 128) + 2 * 4 * 128
     layer = (128 * 384 + 384) + (128 * 128 + 128) + (128 * 256 + 256) + (256 * 128 + 128) + 4 * 128
     heads = (128 * 4 + 4) + 4 + (128 + 1)

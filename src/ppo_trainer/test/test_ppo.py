@@ -146,7 +146,7 @@ def test_fast_context_equals_the_models_context_across_a_memory_start():
     from ppo_trainer.ppo import encode_context
     m = parity_model(PolicyConfig(variant="dual"), 3)
     n = context_length(m)
-    obs = torch.rand(3, n, 369, generator=torch.Generator().manual_seed(0))
+    obs = torch.rand(3, n, 371, generator=torch.Generator().manual_seed(0))
     starts = torch.zeros(3, n, dtype=torch.bool)
     steps = torch.arange(300 - n, 300).repeat(3, 1)
     starts[1, 40] = True  # the memory began inside the context (zero-padded before it)

@@ -56,10 +56,10 @@ def test_replay_outputs_change_when_a_start_flag_moves(exported):
 
 @pytest.mark.parametrize("make,message", [
     (lambda x: x.astype(np.float64), "must be float32"),
-    (lambda x: x[:, :369], r"must have shape \(T >= 1, 370\)"),
+    (lambda x: x[:, :371], r"must have shape \(T >= 1, 372\)"),
     (lambda x: x[0], r"must have shape"),
     (lambda x: np.where(np.arange(len(x))[:, None] == 3, 0.5, x).astype(np.float32), "row 3 has 0.5"),
-    (lambda x: np.where((np.arange(len(x)) == 7)[:, None] & (np.arange(370) == 42)[None], np.nan, x)
+    (lambda x: np.where((np.arange(len(x)) == 7)[:, None] & (np.arange(372) == 42)[None], np.nan, x)
      .astype(np.float32), "non-finite value nan at row 7, column 42"),
 ], ids=["float64", "columns", "1d", "start-flag", "nan"])
 def test_replay_refuses_bad_inputs_with_a_clear_message(exported, capsys, make, message):

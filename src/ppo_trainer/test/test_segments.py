@@ -16,7 +16,7 @@ def steps_of(seg):
 
 
 def test_one_episode_in_three_chunks_is_one_segment_and_one_episode_record():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     for i in range(3):
         sb.add(make_chunk(first_step=32 * i, sequence=i, end_reason=codec.END_GOAL if i == 2 else 0), True)
     segs = sb.take(0)
@@ -29,7 +29,7 @@ def test_one_episode_in_three_chunks_is_one_segment_and_one_episode_record():
 
 
 def test_episode_reset_starts_a_new_segment():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     sb.add(make_chunk(first_step=0, n=10, episode_id=0, end_reason=codec.END_CRASH), True)
     sb.add(make_chunk(first_step=0, n=12, episode_id=1, sequence=1), True)
     segs = sb.take(0)
@@ -38,7 +38,7 @@ def test_episode_reset_starts_a_new_segment():
 
 
 def test_gap_closes_the_segment_and_a_chunk_without_context_is_dropped():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     sb.add(make_chunk(first_step=0, sequence=0), True)
     sb.add(make_chunk(first_step=32, sequence=1), True)
     sb.add(make_chunk(first_step=96, sequence=3), True)  # chunk 2 was lost
@@ -49,7 +49,7 @@ def test_gap_closes_the_segment_and_a_chunk_without_context_is_dropped():
 
 
 def test_without_transformer_a_chunk_after_a_gap_forms_its_own_segment():
-    sb = SegmentBuilder(369, 0)
+    sb = SegmentBuilder(371, 0)
     sb.add(make_chunk(first_step=0, sequence=0), True)
     sb.add(make_chunk(first_step=96, sequence=3, end_reason=codec.END_TIME_LIMIT), True)
     segs = sb.take(0)
@@ -59,7 +59,7 @@ def test_without_transformer_a_chunk_after_a_gap_forms_its_own_segment():
 
 
 def test_stale_chunks_serve_as_context_and_context_survives_an_update():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     for i in range(5):  # 160 steps of version 0, not trained on at version 1
         sb.add(make_chunk(first_step=32 * i, sequence=i, version=0), False)
     sb.add(make_chunk(first_step=160, sequence=5, version=1), True)
@@ -69,12 +69,12 @@ def test_stale_chunks_serve_as_context_and_context_survives_an_update():
     # next update: the episode goes on and its context is still there
     sb.add(make_chunk(first_step=192, sequence=6, version=2), True)
     (seg,) = sb.take(2)
-    assert seg.context_start == 192 - CTX and seg.context_obs.shape == (CTX, 369)
+    assert seg.context_start == 192 - CTX and seg.context_obs.shape == (CTX, 371)
     np.testing.assert_array_equal(seg.context_obs[:, 0], np.arange(192 - CTX, 192))
 
 
 def test_context_starts_at_the_memory_start():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     sb.add(make_chunk(first_step=0, sequence=0), False)
     sb.add(make_chunk(first_step=32, sequence=1, memory_start=20), True)
     (seg,) = sb.take(0)
@@ -83,7 +83,7 @@ def test_context_starts_at_the_memory_start():
 
 
 def test_chunks_of_another_version_do_not_join_and_are_discarded_at_take():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     sb.add(make_chunk(first_step=0, sequence=0, version=0), True)
     sb.add(make_chunk(first_step=32, sequence=1, version=1), True)
     assert sb.fresh_steps(1) == 31
@@ -92,7 +92,7 @@ def test_chunks_of_another_version_do_not_join_and_are_discarded_at_take():
 
 
 def test_producer_restart_closes_unfinished_segments_and_accepts_the_new_run():
-    sb = SegmentBuilder(369, CTX)
+    sb = SegmentBuilder(371, CTX)
     sb.add(make_chunk(first_step=0, sequence=0, run_id=1, episode_id=0), True)
     sb.add(make_chunk(first_step=32, sequence=1, run_id=1, episode_id=0), True)
     assert sb.live_episodes == 1
@@ -108,7 +108,7 @@ def test_producer_restart_closes_unfinished_segments_and_accepts_the_new_run():
 
 def test_silent_episode_times_out():
     now = [0.0]
-    sb = SegmentBuilder(369, CTX, episode_timeout_s=10.0, clock=lambda: now[0])
+    sb = SegmentBuilder(371, CTX, episode_timeout_s=10.0, clock=lambda: now[0])
     sb.add(make_chunk(first_step=0, sequence=0), True)
     now[0] = 11.0
     assert sb.expire() == [(1, 1, 0)]

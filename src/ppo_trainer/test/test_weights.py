@@ -65,7 +65,7 @@ def test_export_read_round_trip_keeps_tensors_and_header(tmp_path, variant, fusi
     assert h["window"] == 64 and h["t_max"] == 600 and h["action_limits"] == [3.0, 1.0, 1.0, 1.0]
     rows, starts = reference_layout(64)
     ref_in = wf.tensors[REF_INPUTS]
-    assert ref_in.shape == (rows, 370) and rows == 168
+    assert ref_in.shape == (rows, 372) and rows == 168
     assert np.flatnonzero(ref_in[:, 0]).tolist() == starts == [0, 136]
     ref_out = wf.tensors[REF_OUTPUTS]
     assert np.isnan(ref_out[:, 9]).all() == (fusion != "gate")
@@ -81,7 +81,9 @@ def test_reference_inputs_look_like_observations():
     assert 0.05 < x[:, :360].mean() < 0.95 and (x[:, :360] == 1.0).mean() < 0.9
     assert np.abs(x[:, 360:363]).max() <= 1.0
     assert np.allclose(np.linalg.norm(x[:, 363:366], axis=1), 1.0, atol=1e-6)
-    assert (x[:, 366] > 0).all() and np.abs(x[:, 366:369]).max() < 1.0
+    assert np.allclose(np.linalg.norm(x[:, 366:369], axis=1), 1.0, atol=1e-6) and (x[:, 366] > 0).all()
+    assert (0.0 < x[:, 369]).all() and (x[:, 369] <= 1.0).all()
+    assert (0.05 < x[:, 370]).all() and (x[:, 370] < 0.65).all()
     assert not np.array_equal(reference_inputs(PolicyConfig(), seed=1), reference_inputs(PolicyConfig(), seed=0))
 
 
@@ -91,7 +93,7 @@ def test_random_init_exercises_normalisation_and_clamp(dual_file):
     assert 0.7 < wf.tensors["obs_std"].min() and wf.tensors["obs_std"].max() < 1.1
     assert np.abs(wf.tensors["lstm.bias_hh_l0"]).min() > 0.0
     assert np.abs(wf.tensors["transformer.layers.1.norm1.bias"]).min() > 0.0
-    assert wf.tensors[REF_OUTPUTS][0, 4:8].tolist() == [-0.5, pytest.approx(0.3), -5.0, 1.0]
+    assert wf.tensors[REF_OUTPUTS][0, 4:8].tolist() == [-0.5, pytest.approx(-0.3), -5.0, 0.0]
 
 
 def test_reader_rejects_flipped_bit_in_tensor_data(dual_file):

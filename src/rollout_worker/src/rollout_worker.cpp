@@ -131,9 +131,11 @@ int main(int argc, char** argv) {
         switch (worker.onAnnounce(*info, &error)) {
           case rollout_worker::AnnounceOutcome::kAdopted:
             publisher.setSession(info->session_id);
-            std::fprintf(stderr, "[rollout_worker %lld] policy version %d (quota %d, session %lld)\n",
+            std::fprintf(stderr, "[rollout_worker %lld] policy version %d (quota %d, session %lld, curriculum stage %d, "
+                         "goal radius %s)\n",
                          static_cast<long long>(p.producer_id), info->version, info->quota,
-                         static_cast<long long>(info->session_id));
+                         static_cast<long long>(info->session_id), info->curriculum_stage,
+                         info->goal_radius_m > 0.0 ? (std::to_string(info->goal_radius_m) + " m").c_str() : "configured");
             break;
           case rollout_worker::AnnounceOutcome::kRefused:
             std::fprintf(stderr, "[rollout_worker %lld] refused version %d: %s\n",

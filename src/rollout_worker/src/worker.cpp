@@ -129,6 +129,9 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
     for (auto& w : writers_) w.resetMemory();
   }
   policy_ = std::move(loaded->policy);
+  // The curriculum stage's goal radius (0: the configured one), from each env's next episode.
+  batch_->setGoalRadius(info.goal_radius_m);
+  curriculum_stage_ = info.curriculum_stage;
   memory_dirty_ = false;
   session_id_ = info.session_id;
   version_ = info.version;

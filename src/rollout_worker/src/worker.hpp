@@ -96,6 +96,7 @@ class RolloutWorker {
 
   const WorkerStats& stats() const { return stats_; }
   int32_t policyVersion() const { return version_; }
+  int16_t curriculumStage() const { return curriculum_stage_; }
   int64_t sessionId() const { return session_id_; }
   bool hasPolicy() const { return policy_ != nullptr; }
   int numEnvs() const { return num_envs_; }
@@ -129,6 +130,7 @@ class RolloutWorker {
   // What is loaded: the gate's (session, version) once onAnnounce succeeded.
   int64_t session_id_ = 0;
   int32_t version_ = -1;
+  int16_t curriculum_stage_ = 0;
   bool loaded_matches_gate_ = false;
   bool memory_dirty_ = false;  // a value pass advanced the memory without a sim step
 

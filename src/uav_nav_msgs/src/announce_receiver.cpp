@@ -1,6 +1,7 @@
 #include "uav_nav_lcm/announce_receiver.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include <uavnav/policy_announce.hpp>
@@ -35,6 +36,13 @@ std::optional<AnnounceInfo> AnnounceReceiver::handle(const void* data, std::size
       msg.step_quotas.size() != static_cast<std::size_t>(msg.n_quotas)) {
     return fail(&AnnounceCounters::decode_failures, "policy_announce: bad schema or quota lists");
   }
+  if (msg.curriculum_stage < 0 || !std::isfinite(msg.goal_radius_m) || msg.goal_radius_m < 0.0 ||
+      msg.goal_radius_m > kMaxGoalRadiusM) {
+    return fail(&AnnounceCounters::decode_failures,
+                "policy_announce: curriculum stage " + std::to_string(msg.curriculum_stage) + " with goal radius " +
+                    std::to_string(msg.goal_radius_m) + " m is out of range (stage >= 0, radius 0 or (0, " +
+                    std::to_string(kMaxGoalRadiusM) + "] m)");
+  }
   AnnounceInfo info;
   info.session_id = env.session_id;
   info.version = msg.version;
@@ -49,6 +57,8 @@ std::optional<AnnounceInfo> AnnounceReceiver::handle(const void* data, std::size
   }
   info.blob_size = msg.blob_size;
   info.blob_pieces = msg.blob_pieces;
+  info.curriculum_stage = msg.curriculum_stage;
+  info.goal_radius_m = msg.goal_radius_m;
   std::lock_guard<std::mutex> lock(mutex_);
   if (latest_ && latest_->session_id == info.session_id && info.version < latest_->version) {
     ++counters_.older;

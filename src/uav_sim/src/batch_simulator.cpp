@@ -61,6 +61,10 @@ void BatchSimulator::step(const Actions& setpoints) {
 
 Simulator& BatchSimulator::env(int i) { return *impl_->envs.at(static_cast<size_t>(i)); }
 const Simulator& BatchSimulator::env(int i) const { return *impl_->envs.at(static_cast<size_t>(i)); }
+void BatchSimulator::setGoalRadius(double radius_m) {
+  for (auto& env : impl_->envs) env->setGoalRadius(radius_m);
+}
+
 bool BatchSimulator::wasReset(int i) const { return impl_->was_reset.at(static_cast<size_t>(i)) != 0; }
 
 }  // namespace uav_sim

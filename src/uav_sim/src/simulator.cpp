@@ -39,7 +39,14 @@ struct Simulator::Impl {
     if (c.reward.progress_mode != 0 && c.reward.progress_mode != 1) {
       throw std::invalid_argument("reward.progress_mode must be 0 (distance) or 1 (potential)");
     }
+    if (!(c.reward.progress_time_cost >= 0.0) || !std::isfinite(c.reward.progress_time_cost)) {
+      throw std::invalid_argument("reward.progress_time_cost must be finite and >= 0");
+    }
+    if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
+      throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
+    }
     dt_s = 1.0 / c.physics_rate_hz;
+    configured_goal_radius_m = c.reward.goal_radius_m;
   }
 
   const Layout& cachedLayout(int layout_id) {
@@ -72,6 +79,7 @@ struct Simulator::Impl {
     contact_steps_in_row = 0;
     prev_goal_distance_m = (goal - start).norm();
     prev_velocity_mps.setZero();
+    config.reward.goal_radius_m = next_goal_radius_m > 0.0 ? next_goal_radius_m : configured_goal_radius_m;
     last = StepInfo{};
     episode.episode_id = ++episode_counter;
     episode.layout_id = layout.id;
@@ -216,6 +224,8 @@ struct Simulator::Impl {
   int contact_steps_in_row = 0;
   double prev_goal_distance_m = 0.0;
   Eigen::Vector3d prev_velocity_mps = Eigen::Vector3d::Zero();
+  double configured_goal_radius_m = 0.3;
+  double next_goal_radius_m = 0.0;  // 0: the configured one
 };
 
 Simulator::Simulator(const SimConfig& config) : impl_(std::make_unique<Impl>(config)) { reset(0, 0); }
@@ -260,6 +270,14 @@ double Simulator::time_s() const { return impl_->time(); }
 bool Simulator::holdingPosition() const { return impl_->holding; }
 uint64_t Simulator::rejectedSetpoints() const { return impl_->rejected; }
 const SimConfig& Simulator::config() const { return impl_->config; }
+
+void Simulator::setGoalRadius(double radius_m) {
+  if (!std::isfinite(radius_m) || radius_m < 0.0) {
+    throw std::invalid_argument("goal radius must be 0 (the configured one) or finite and > 0, got " +
+                                std::to_string(radius_m));
+  }
+  impl_->next_goal_radius_m = radius_m;
+}
 const Layout& Simulator::layout() const { return impl_->world->layout(); }
 Eigen::Vector4d Simulator::rotorSpeeds_radps() const { return impl_->quad->rotorSpeeds_radps(); }
 double Simulator::totalThrust_N() const { return impl_->quad->totalThrust_N(); }

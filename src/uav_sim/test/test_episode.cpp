@@ -102,6 +102,22 @@ TEST(Episode, DistanceProgressUsesTheRealDistanceAtTheTerminalStep) {
   EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.15);
 }
 
+TEST(Episode, TimeCostIsChargedEveryStepInTheProgressTerm) {
+  CustomEpisode ep = emptyCorridor();
+  SimConfig config;
+  config.reward.progress_time_cost = 0.5;
+  Simulator sim(config);
+  sim.reset(ep, 44);
+  double prev_d = (sim.state().position_m - ep.goal_m).norm();
+  for (int k = 0; k < 20; ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.0, 0.0, 0.0});  // hovering is no longer free
+    const StepInfo& last = sim.step();
+    const double d = (sim.state().position_m - ep.goal_m).norm();
+    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) - 0.5, 1e-9);
+    prev_d = d;
+  }
+}
+
 TEST(Episode, InvalidProgressModeIsRefused) {
   SimConfig config;
   config.reward.progress_mode = 2;

@@ -1,11 +1,15 @@
-// THE builder of the 369-float observation (DESIGN 4.2); the policy node and the rollout worker
-// both call it, from plain values, so they cannot drift apart. Allocation-free.
+// THE builder of the 371-float observation, version 2 (docs/design.md, observation); the policy
+// node and the rollout worker both call it, from plain values, so they cannot drift apart.
+// Allocation-free.
 //
 //   [0, 360)    lidar: 360 one-degree bins centred at -pi + i*2pi/360, range / 5 m in [0, 1]
 //               (no return, NaN or beyond range_max -> 1; -Inf or under range_min -> 0)
 //   [360, 363)  linear velocity in base_stabilized / per-axis action limits (vx, vy, vz)
 //   [363, 366)  unit gravity vector in base_link, R^T (0, 0, -1)
-//   [366, 369)  (goal - position) rotated into base_stabilized / 30 m
+//   [366, 369)  unit vector from the vehicle to the goal in base_stabilized (0 closer than 1 mm)
+//   369         goal distance min(d, 30 m) / 30 m
+//   370         altitude: the odom position's z / 5 m (the sim's odom origin is on the floor; a
+//               real vehicle's is its take-off point). A 2-D lidar sees neither floor nor roof.
 #pragma once
 
 #include <array>
@@ -19,6 +23,8 @@ namespace dual_memory_policy {
 constexpr int kLidarBins = 360;
 constexpr double kLidarScaleM = 5.0;
 constexpr double kGoalScaleM = 30.0;
+constexpr double kAltitudeScaleM = 5.0;
+constexpr double kGoalUnitMinM = 1e-3;
 
 using Observation = std::array<float, kObsDim>;
 

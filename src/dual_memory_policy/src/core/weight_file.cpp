@@ -112,7 +112,7 @@ struct TensorEntry {
 
 ModelConfig parseConfig(const json& h) {
   static const std::set<std::string> kKeys = {
-      "variant", "fusion", "obs_dim", "act_dim", "encoder_sizes", "lstm_hidden", "d_model",
+      "variant", "fusion", "obs_version", "obs_dim", "act_dim", "encoder_sizes", "lstm_hidden", "d_model",
       "n_heads", "ff_dim", "n_layers", "window", "t_max", "layer_norm_eps", "obs_clip",
       "log_std_min", "log_std_max", "action_limits", "policy_version", "training_step",
       "created_by", "tensors", "reference"};
@@ -142,6 +142,13 @@ ModelConfig parseConfig(const json& h) {
     c.fusion = Fusion::kNone;
   }
 
+  // Files written before the layout was versioned carry no "obs_version": they are version 1.
+  const int64_t obs_version = h.contains("obs_version") ? intKey(h, "obs_version", 1) : 1;
+  if (obs_version != kObsVersion) {
+    fail("header: observation version " + std::to_string(obs_version) + ", this build reads version " +
+         std::to_string(kObsVersion) + " (docs/design.md, observation): retrain or re-export for version " +
+         std::to_string(kObsVersion));
+  }
   c.obs_dim = static_cast<int>(intKey(h, "obs_dim", 1));
   requireEqual("obs_dim", c.obs_dim, kObsDim);
   c.act_dim = static_cast<int>(intKey(h, "act_dim", 1));

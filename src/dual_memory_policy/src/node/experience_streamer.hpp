@@ -58,7 +58,7 @@ struct StreamCounters {
 
 // Reads the announced file once, checks its SHA-256 against the announce and gives the same
 // bytes to WeightFile::fromBytes (every loader check, the reference replay included); the file
-// must hold the announced version and 369 inputs, and an LSTM of lstm_dim (-1: any). Throws
+// must hold the announced version and 371 inputs, and an LSTM of lstm_dim (-1: any). Throws
 // std::runtime_error naming the fault.
 WeightFile loadAnnouncedWeights(const uav_nav_lcm::AnnounceInfo& info, int lstm_dim);
 

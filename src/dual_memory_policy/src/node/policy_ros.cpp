@@ -727,6 +727,12 @@ void PolicyRos::onAnnouncedLoad(const uav_nav_lcm::AnnounceInfo& info) {
     std::unique_ptr<LoadedPolicy> next = loadAnnounced(info);
     ROS_INFO("policy_node: announced %s verified; flying it from the next step",
              describe(*next).c_str());
+    if (info.goal_radius_m > 0.0) {
+      // The goal is judged by the simulator node, which this node cannot reconfigure.
+      ROS_WARN_ONCE("policy_node: the trainer runs a curriculum (stage %d, goal radius %.2f m); the ROS "
+                    "training path flies the simulator's own task, so train the curriculum on the fast path",
+                    info.curriculum_stage, info.goal_radius_m);
+    }
     swap_.offer(std::move(next));
     ++announced_loads_ok_;
   } catch (const std::exception& e) {

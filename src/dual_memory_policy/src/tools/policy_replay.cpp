@@ -1,5 +1,5 @@
 // policy_replay WEIGHTS IN.npy OUT.npy: streams a recorded observation table through the C++
-// policy (no ROS master needed). IN is float32 (T, 370), column 0 = 1 where an episode starts;
+// policy (no ROS master needed). IN is float32 (T, 1 + kObsDim = 372), column 0 = 1 where an episode starts;
 // OUT is float32 (T, 10): mean(4), log_std(4), value, gate_mean (NaN without a gate).
 #include <xtensor/xadapt.hpp>
 #include <xtensor/xarray.hpp>
@@ -23,7 +23,7 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Loads IN.npy as a row-major float32 (T, 370) table, refusing anything else by name.
+// Loads IN.npy as a row-major float32 (T, 1 + kObsDim = 372) table, refusing anything else by name.
 std::vector<float> loadInput(const std::string& path, size_t& rows) {
   std::ifstream stream(path, std::ios::binary);
   if (!stream) throw InputError("cannot open " + path);

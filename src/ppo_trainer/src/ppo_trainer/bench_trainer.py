@@ -26,6 +26,7 @@ import torch
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.intake import LcmIntake
 from ppo_trainer.model import PolicyConfig, PolicyNet
+from ppo_trainer.observation import OBS_DIM
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, build_batch, context_length
 from ppo_trainer.segments import SegmentBuilder
 from ppo_trainer.stream_producer import StreamProducer, ToyCorridorConfig
@@ -52,7 +53,7 @@ def realistic_chunks(variant: str, steps: int = 2048):
 
 def realistic_segments(variant: str, steps: int = 2048):
     model, chunks = realistic_chunks(variant, steps)
-    sb = SegmentBuilder(369, context_length(model))
+    sb = SegmentBuilder(OBS_DIM, context_length(model))
     for c in chunks:
         sb.add(c, c.policy_version == 1)
     return model, sb.take(1)
@@ -111,7 +112,7 @@ def _flood(url: str, channel: str, key: bytes, session: int, n_chunks: int, rate
     lc = lcm.LCM(url)
     rng = np.random.default_rng(0)
     base = codec.Chunk(producer_id=1, run_id=1, episode_id=0, sequence=0, first_step=0, memory_start=0,
-                       policy_version=0, obs=rng.uniform(0, 1, (32, 369)).astype(np.float32),
+                       policy_version=0, obs=rng.uniform(0, 1, (32, OBS_DIM)).astype(np.float32),
                        u=np.zeros((32, 4), np.float32), log_prob=np.zeros(32, np.float32),
                        value=np.zeros(32, np.float32), reward=np.zeros(32, np.float32),
                        reward_terms=np.zeros((32, 5), np.float32), collided=np.zeros(32, bool),

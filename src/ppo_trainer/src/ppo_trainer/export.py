@@ -45,7 +45,7 @@ def randomise_for_parity(model: PolicyNet, seed: int) -> None:
         elif isinstance(m, nn.MultiheadAttention):
             uniform(m.in_proj_bias, -0.1, 0.1)
     # One dimension under log_std_min and one over log_std_max so that the clamp is exercised.
-    pattern = [-0.5, 0.3, c.log_std_min - 1.0, c.log_std_max + 0.5]
+    pattern = [-0.5, -0.3, c.log_std_min - 1.0, c.log_std_max + 0.5]
     model.actor_logstd.copy_(torch.tensor([pattern[i % 4] for i in range(c.act_dim)]))
 
 

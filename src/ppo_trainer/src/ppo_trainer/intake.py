@@ -19,6 +19,7 @@ from typing import Deque, Dict, List, Optional, Tuple
 import lcm
 
 from ppo_trainer.lcm_codec import Chunk, EnvelopeError, PayloadError, decode_chunk, open_envelope
+from ppo_trainer.observation import OBS_DIM
 
 StreamKey = Tuple[int, int]  # (producer_id, run_id)
 
@@ -61,7 +62,7 @@ class ChunkIntake:
     `handle(channel, data)` is what the LCM callback calls; tests may call it directly.
     """
 
-    def __init__(self, key: bytes, channel: str, session_id: int, obs_dim: int = 369,
+    def __init__(self, key: bytes, channel: str, session_id: int, obs_dim: int = OBS_DIM,
                  max_queue: int = 8192) -> None:
         self.key = key
         self.channel = channel
@@ -163,7 +164,7 @@ class ChunkIntake:
 class LcmIntake(ChunkIntake):
     """ChunkIntake fed by its own LCM handle and receive thread on `channel`."""
 
-    def __init__(self, url: str, key: bytes, channel: str, session_id: int, obs_dim: int = 369,
+    def __init__(self, url: str, key: bytes, channel: str, session_id: int, obs_dim: int = OBS_DIM,
                  max_queue: int = 8192) -> None:
         super().__init__(key, channel, session_id, obs_dim, max_queue)
         self.url = url

@@ -16,6 +16,7 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
+from ppo_trainer.observation import OBS_DIM
 from uavnav import policy_announce, rollout_chunk, signed_envelope
 
 SCHEMA_VERSION = 1
@@ -190,7 +191,7 @@ def encode_chunk(c: Chunk) -> bytes:
     return m.encode()
 
 
-def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
+def decode_chunk(payload: bytes, obs_dim: int = OBS_DIM) -> Chunk:
     """A validated Chunk, or PayloadError naming what is wrong.
 
     Reads rollout_chunk's LCM encoding (big-endian, fields in .lcm order) with numpy views at
@@ -275,6 +276,8 @@ class Announce:
     quotas: Dict[int, int] = field(default_factory=dict)  # producer id -> steps for this version
     blob_size: int = 0
     blob_pieces: int = 0
+    curriculum_stage: int = 0
+    goal_radius_m: float = 0.0  # 0: the producers' own configured task
 
     def quota_for(self, producer_id: int) -> int:
         return self.quotas.get(producer_id, self.default_quota)
@@ -296,6 +299,8 @@ def encode_announce(a: Announce) -> bytes:
     m.step_quotas = [int(a.quotas[i]) for i in ids]
     m.blob_size = a.blob_size
     m.blob_pieces = a.blob_pieces
+    m.curriculum_stage = a.curriculum_stage
+    m.goal_radius_m = float(a.goal_radius_m)
     return m.encode()
 
 
@@ -311,4 +316,5 @@ def decode_announce(payload: bytes) -> Announce:
     return Announce(version=m.version, sha256=bytes(m.sha256), path=m.path,
                     training_step=m.training_step, default_quota=m.default_quota,
                     quotas=dict(zip(m.producer_ids, m.step_quotas)),
-                    blob_size=m.blob_size, blob_pieces=m.blob_pieces)
+                    blob_size=m.blob_size, blob_pieces=m.blob_pieces,
+                    curriculum_stage=m.curriculum_stage, goal_radius_m=m.goal_radius_m)

@@ -21,6 +21,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from ppo_trainer.observation import OBS_DIM
+
 VARIANTS = ("mlp", "lstm", "transformer", "dual")
 FUSIONS = ("gate", "sum", "concat")
 # Columns of a replay output row (docs/weight_format.md: reference.outputs, OUT.npy).
@@ -32,7 +34,7 @@ class PolicyConfig:
     variant: str = "dual"
     # None means "gate" for dual; must stay None for the single-branch variants.
     fusion: Optional[str] = None
-    obs_dim: int = 369
+    obs_dim: int = OBS_DIM
     act_dim: int = 4
     encoder_sizes: Tuple[int, ...] = (256, 128)
     lstm_hidden: int = 128
@@ -44,8 +46,11 @@ class PolicyConfig:
     t_max: int = 600
     layer_norm_eps: float = 1e-5
     obs_clip: float = 10.0
+    # State-independent log-std of the action Gaussian (docs/design.md, action): initialised to
+    # -1 (sigma ~0.37 in a space clipped at +-1) and clamped to [-5, 0].
+    log_std_init: float = -1.0
     log_std_min: float = -5.0
-    log_std_max: float = 1.0
+    log_std_max: float = 0.0
     action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
@@ -76,6 +81,8 @@ class PolicyConfig:
             raise ValueError(f"t_max must be >= 1, got {self.t_max}")
         if not self.log_std_min < self.log_std_max:
             raise ValueError("log_std_min must be below log_std_max")
+        if not self.log_std_min <= self.log_std_init <= self.log_std_max:
+            raise ValueError(f"log_std_init {self.log_std_init} must lie in [log_std_min, log_std_max]")
         if len(self.action_limits) != self.act_dim or min(self.action_limits) <= 0:
             raise ValueError(f"action_limits must be {self.act_dim} positive numbers")
 
@@ -233,7 +240,7 @@ class PolicyNet(nn.Module):
                 _orthogonal(getattr(self, name), math.sqrt(2))
         _orthogonal(self.actor_mean, 0.01)
         _orthogonal(self.critic, 1.0)
-        nn.init.zeros_(self.actor_logstd)
+        nn.init.constant_(self.actor_logstd, self.config.log_std_init)
 
     # ----- shared pieces -----
     def normalise(self, obs: Tensor) -> Tensor:

@@ -2,7 +2,7 @@
 
     python -m ppo_trainer.replay WEIGHTS IN.npy OUT.npy
 
-IN is float32 (T, 370): column 0 is 1.0 where an episode starts (else 0.0), the rest the raw
+IN is float32 (T, 1 + obs_dim = 372): column 0 is 1.0 where an episode starts (else 0.0), the rest the raw
 observation. OUT is float32 (T, 10): mean of u (4), log_std (4), value, gate mean (NaN without
 a gate), the layout of reference.outputs (docs/weight_format.md).
 """
@@ -54,7 +54,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     torch.set_num_threads(1)
     p = argparse.ArgumentParser(description="Replay observations through a weight file (torch, streaming).")
     p.add_argument("weights")
-    p.add_argument("inputs", help="IN.npy, float32 (T, 370)")
+    p.add_argument("inputs", help="IN.npy, float32 (T, 1 + obs_dim = 372)")
     p.add_argument("outputs", help="OUT.npy, float32 (T, 10)")
     args = p.parse_args(argv)
     try:

@@ -28,8 +28,8 @@ import torch
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.lcm_codec import Announce, Chunk
 from ppo_trainer.model import PolicyNet, log_prob
+from ppo_trainer.observation import OBS_DIM
 
-OBS_DIM = 369
 
 
 @dataclass
@@ -50,7 +50,7 @@ class ToyCorridorConfig:
 
 class ToyCorridorEnv:
     """A planar point mass in a 4 m wide corridor flying to a goal 8 m ahead, observed with
-    the 369-vector layout of DESIGN 4.2 (ranges to the side walls, velocity, gravity, goal):
+    the observation v2 layout (ranges to the side walls, velocity, gravity, goal, altitude):
     cheap, deterministic per seed, and learnable in a few updates. Not the simulator."""
 
     def __init__(self, seed: int, cfg: Optional[ToyCorridorConfig] = None) -> None:
@@ -78,7 +78,11 @@ class ToyCorridorEnv:
         o[360] = self.vel[0] / c.action_limits[0]
         o[361] = self.vel[1] / c.action_limits[1]
         o[365] = -1.0
-        o[366:368] = (self.goal - self.pos) / 30.0
+        rel = self.goal - self.pos
+        dist = float(np.linalg.norm(rel))
+        o[366:368] = rel / dist if dist >= 1e-3 else 0.0
+        o[369] = min(dist, 30.0) / 30.0
+        o[370] = 1.5 / 5.0  # flies level at 1.5 m
         return o
 
     def step(self, u: np.ndarray) -> Tuple[np.ndarray, float, np.ndarray, bool, bool, bool, int]:

@@ -19,14 +19,14 @@ UPDATE_COLUMNS: List[str] = [
     "collisions_per_episode", "mean_goal", "mean_collision", "mean_stability", "mean_smoothness",
     "mean_progress", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
     "explained_variance", "gate_mean", "grad_norm", "max_log_prob_diff", "max_value_diff",
-    "reward_std", "max_lag", "producers", "received", "lost", "duplicates", "stale", "bad_tag",
+    "curriculum_stage", "goal_radius_m", "stage_success_rate", "reward_std", "max_lag", "producers", "received", "lost", "duplicates", "stale", "bad_tag",
     "decode_failures", "wrong_session", "overflow", "context_gaps", "episode_gaps", "restarts",
     "timeouts",
 ]
 EPISODE_COLUMNS: List[str] = [
     "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",
     "raw_return", "goal", "collision", "stability", "smoothness", "progress", "collisions",
-    "success", "end_reason", "complete",
+    "success", "end_reason", "complete", "curriculum_stage",
 ]
 TERM_NAMES = ("goal", "collision", "stability", "smoothness", "progress")
 
@@ -84,12 +84,12 @@ class TrainLog:
     def log_update(self, row: Dict[str, Any]) -> None:
         self._updates.write(row)
 
-    def log_episode(self, ep: EpisodeRecord, update: int, wall_s: float) -> None:
+    def log_episode(self, ep: EpisodeRecord, update: int, wall_s: float, stage: int = 0) -> None:
         row: Dict[str, Any] = {
             "wall_s": wall_s, "update": update, "producer_id": ep.producer_id, "run_id": ep.run_id,
             "episode_id": ep.episode_id, "policy_version": ep.policy_version, "length": ep.length,
             "raw_return": ep.raw_return, "collisions": ep.collisions, "success": ep.success,
-            "end_reason": ep.end_reason, "complete": ep.complete}
+            "end_reason": ep.end_reason, "complete": ep.complete, "curriculum_stage": stage}
         row.update({name: float(ep.terms[i]) for i, name in enumerate(TERM_NAMES)})
         self._episodes.write(row)
 

@@ -28,6 +28,7 @@ import yaml
 
 from ppo_trainer import checkpoint as ckpt
 from ppo_trainer import lcm_codec as codec
+from ppo_trainer.curriculum import Curriculum, CurriculumConfig
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
 from ppo_trainer.lcm_codec import Announce, Chunk
 from ppo_trainer.model import PolicyConfig, PolicyNet
@@ -46,8 +47,12 @@ class TrainerConfig:
     window: int = 64
     t_max: int = 600
     action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
+    log_std_init: float = -1.0
+    log_std_min: float = -5.0
+    log_std_max: float = 0.0
     # PPO (paper Table 1; DESIGN 5)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     steps_per_update: int = 2048
     total_steps: int = 3_000_000
     max_lag: int = 0
@@ -83,13 +88,14 @@ class TrainerConfig:
         unknown = set(d) - names
         if unknown:
             raise ValueError(f"unknown trainer config keys: {sorted(unknown)}")
+        curriculum = CurriculumConfig(**(d.pop("curriculum", {}) or {}))
         ppo = d.pop("ppo", {}) or {}
         ppo_names = {f.name for f in dataclasses.fields(PPOConfig)}
         if set(ppo) - ppo_names:
             raise ValueError(f"unknown ppo config keys: {sorted(set(ppo) - ppo_names)}")
         if "action_limits" in d:
             d["action_limits"] = tuple(float(a) for a in d["action_limits"])
-        return cls(ppo=PPOConfig(**ppo), **d)
+        return cls(ppo=PPOConfig(**ppo), curriculum=curriculum, **d)
 
     @classmethod
     def from_yaml(cls, path: str) -> "TrainerConfig":
@@ -103,7 +109,9 @@ class TrainerConfig:
 
     def policy_config(self) -> PolicyConfig:
         return PolicyConfig(variant=self.variant, fusion=self.fusion, window=self.window,
-                            t_max=self.t_max, action_limits=tuple(self.action_limits))
+                            t_max=self.t_max, action_limits=tuple(self.action_limits),
+                            log_std_init=self.log_std_init, log_std_min=self.log_std_min,
+                            log_std_max=self.log_std_max)
 
 
 @dataclass
@@ -128,6 +136,8 @@ class Trainer:
         self.updater = PPOUpdater(self.model, cfg.ppo, seed=cfg.seed)
         self.scaler = RewardScaler(cfg.ppo.gamma, cfg.reward_clip)
         self.obs_rms = RunningMeanStd.of_shape((self.model.config.obs_dim,))
+        self.curriculum = Curriculum(cfg.curriculum)
+        self.stage_of_version: Dict[int, int] = {}
         self.segments = SegmentBuilder(self.model.config.obs_dim, context_length(self.model),
                                        cfg.episode_timeout_s, clock)
         self.version = 0
@@ -181,6 +191,7 @@ class Trainer:
         self.training_step = int(state["training_step"])
         self.update_index = int(state["update"])
         self.episodes_total = int(state["episodes_total"])
+        self.curriculum.load_state_dict(state.get("curriculum", {"stage": 0, "recent": []}))
         return True
 
     def save_checkpoint(self) -> None:
@@ -189,7 +200,8 @@ class Trainer:
             "policy_version": self.version, "training_step": self.training_step,
             "update": self.update_index, "episodes_total": self.episodes_total,
             "updater": self.updater.state_dict(), "reward_scaler": self.scaler.state_dict(),
-            "obs_rms": self.obs_rms.state_dict(), "trainer_config": self.cfg.to_dict()})
+            "obs_rms": self.obs_rms.state_dict(), "curriculum": self.curriculum.state_dict(),
+            "trainer_config": self.cfg.to_dict()})
 
     # ----- weights and announces -----
     def weight_path(self, version: int) -> str:
@@ -203,9 +215,12 @@ class Trainer:
         for old in sorted(f for f in os.listdir(self.weights_dir) if re.fullmatch(r"policy_\d{6}\.uavw", f)):
             if int(old[7:13]) <= self.version - self.cfg.keep_weight_files:
                 os.unlink(os.path.join(self.weights_dir, old))
+        self.stage_of_version[self.version] = self.curriculum.stage
         self.announce = Announce(version=self.version, sha256=hashlib.sha256(data).digest(), path=path,
                                  training_step=self.training_step, default_quota=self.default_quota,
-                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0)
+                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0,
+                                 curriculum_stage=self.curriculum.stage,
+                                 goal_radius_m=self.curriculum.goal_radius_m)
         self._publish_announce()
 
     def _publish_announce(self) -> None:
@@ -259,7 +274,9 @@ class Trainer:
         for ep in self.segments.pop_finished():
             self.episodes_total += 1
             self._episodes_since.append(ep)
-            self.log.log_episode(ep, self.update_index, self.clock() - self.t0)
+            stage = self.stage_of_version.get(ep.policy_version, self.curriculum.stage)
+            self.curriculum.observe(ep.success, stage)
+            self.log.log_episode(ep, self.update_index, self.clock() - self.t0, stage)
 
     def ready(self) -> bool:
         fresh = self.segments.fresh_steps(self.version - self.cfg.max_lag)
@@ -301,6 +318,9 @@ class Trainer:
         self.training_step += stats.steps
         self.update_index += 1
         self._grant_quotas()
+        if self.curriculum.maybe_advance():  # the new version is announced with the new stage
+            print(f"[ppo_trainer] curriculum: stage {self.curriculum.stage}, goal radius "
+                  f"{self.curriculum.goal_radius_m} m, from update {self.update_index}", flush=True)
         self._export()
         if self.update_index % self.cfg.checkpoint_every == 0:
             self.save_checkpoint()
@@ -329,6 +349,8 @@ class Trainer:
             "wall_s": self.clock() - self.t0, "batch_steps": st.steps, "train_steps": st.train_steps,
             "sequences": st.sequences, "minibatches": st.minibatches, "update_s": update_s,
             "steps_per_s": st.steps / update_s if update_s > 0 else float("nan"),
+            "curriculum_stage": self.curriculum.stage, "goal_radius_m": self.curriculum.goal_radius_m,
+            "stage_success_rate": self.curriculum.success_rate(),
             "reward_std": self.scaler.std, "max_lag": lag, "producers": len(k.producers),
             "received": k.total("received"), "lost": k.total("lost"), "duplicates": k.total("duplicates"),
             "stale": k.total("stale"), "restarts": k.total("restarts"),

@@ -21,6 +21,7 @@ import torch
 
 from ppo_trainer import __version__
 from ppo_trainer.model import FUSIONS, OUTPUT_COLUMNS, VARIANTS, PolicyConfig, PolicyNet, replay_stream
+from ppo_trainer.observation import OBS_DIM, OBS_VERSION
 
 MAGIC = b"UAVDMPW1"
 FORMAT_VERSION = 1
@@ -32,7 +33,7 @@ DEFAULT_TOLERANCE = 1e-4
 # Header keys and what they hold, in the order the writer emits them.
 _INT, _NUM, _STR = "int", "number", "string"
 HEADER_KEYS: Tuple[Tuple[str, str], ...] = (
-    ("variant", _STR), ("fusion", "string|null"), ("obs_dim", _INT), ("act_dim", _INT),
+    ("variant", _STR), ("fusion", "string|null"), ("obs_version", _INT), ("obs_dim", _INT), ("act_dim", _INT),
     ("encoder_sizes", "int list"), ("lstm_hidden", _INT), ("d_model", _INT), ("n_heads", _INT),
     ("ff_dim", _INT), ("n_layers", _INT), ("window", _INT), ("t_max", _INT),
     ("layer_norm_eps", _NUM), ("obs_clip", _NUM), ("log_std_min", _NUM), ("log_std_max", _NUM),
@@ -95,8 +96,9 @@ def _corridor_scan(y_m: float, yaw_rad: float, obstacles: np.ndarray, x_m: float
 def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
     """(T, 1 + obs_dim) float32 that look like real observations (DESIGN 4.2): ranges in [0, 1]
     from a corridor with obstacles, small velocities, a unit gravity vector, a goal vector."""
-    if config.obs_dim != 369:
-        raise ValueError(f"reference observations follow DESIGN 4.2 (369), got obs_dim {config.obs_dim}")
+    if config.obs_dim != OBS_DIM:
+        raise ValueError(f"reference observations follow observation v{OBS_VERSION} ({OBS_DIM}), "
+                         f"got obs_dim {config.obs_dim}")
     rng = np.random.default_rng(seed)
     rows, starts = reference_layout(config.window)
     out = np.zeros((rows, 1 + config.obs_dim), dtype=np.float32)
@@ -124,9 +126,13 @@ def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
             out[t, 1:361] = _corridor_scan(pos[1], yaw, obstacles, pos[0], rng)
             out[t, 361:364] = vel / np.asarray(config.action_limits[:3])
             out[t, 364:367] = gravity / np.linalg.norm(gravity)
-            out[t, 367:370] = rel_body / 30.0
+            dist = float(np.linalg.norm(rel_body))
+            out[t, 367:370] = rel_body / dist if dist >= 1e-3 else 0.0
+            out[t, 370] = min(dist, 30.0) / 30.0
+            out[t, 371] = pos[2] / 5.0
             pos = pos + dt_s * np.array([c * vel[0] - s * vel[1], s * vel[0] + c * vel[1], vel[2]])
             pos[1] = float(np.clip(pos[1], -1.7, 1.7))
+            pos[2] = float(np.clip(pos[2], 0.3, 3.0))
     return out
 
 
@@ -153,7 +159,7 @@ def encode_weight_file(model: PolicyNet, policy_version: int = 0, training_step:
         entries.append({"name": name, "shape": list(arr.shape), "offset": offset})
         offset += 4 * arr.size
     header: Dict[str, Any] = {k: v for k, v in c.to_dict().items() if k in _CONFIG_KEYS}
-    header.update({"policy_version": int(policy_version), "training_step": int(training_step),
+    header.update({"obs_version": OBS_VERSION, "policy_version": int(policy_version), "training_step": int(training_step),
                    "created_by": f"ppo_trainer {__version__}", "tensors": entries,
                    "reference": {"inputs": REF_INPUTS, "outputs": REF_OUTPUTS, "tolerance": float(tolerance)}})
     header = {k: header[k] for k, _ in HEADER_KEYS}
@@ -234,6 +240,10 @@ def _check_type(key: str, kind: str, v: Any) -> None:
 def _check_header(header: Any) -> PolicyConfig:
     if not isinstance(header, dict):
         raise WeightFileError("header: JSON is not an object")
+    obs_version = header.get("obs_version", 1)  # files from before the layout was versioned
+    if obs_version != OBS_VERSION:
+        raise WeightFileError(f"header: observation version {obs_version}, this reader needs version "
+                              f"{OBS_VERSION} (docs/design.md, observation): retrain or re-export")
     expected = [k for k, _ in HEADER_KEYS]
     missing = [k for k in expected if k not in header]
     if missing:

@@ -26,7 +26,11 @@ struct AnnounceInfo {
   int32_t quota = 0;  // steps this producer may produce with this version
   int32_t blob_size = 0;
   int16_t blob_pieces = 0;
+  int16_t curriculum_stage = 0;
+  double goal_radius_m = 0.0;  // 0: the producer's own task; else in (0, kMaxGoalRadiusM]
 };
+
+constexpr double kMaxGoalRadiusM = 5.0;
 
 struct AnnounceCounters {
   int64_t accepted = 0;  // verified, decoded and newer than or equal to the latest

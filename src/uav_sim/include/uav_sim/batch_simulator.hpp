@@ -31,6 +31,8 @@ class BatchSimulator {
   const Simulator& env(int i) const;
   // True for env i if the last step() reset it (its observation is step 0 of a new episode).
   bool wasReset(int i) const;
+  // Simulator::setGoalRadius on every environment: each applies it from its next episode.
+  void setGoalRadius(double radius_m);
 
  private:
   struct Impl;

@@ -95,6 +95,10 @@ struct RewardParams {
   // trained on the static layouts it taught nothing (docs/training.md).
   int progress_mode = 0;
   double gamma = 0.99;                 // used by progress_mode 1 only
+  // A cost per control step, charged in the progress term (progress is "distance gained minus
+  // time spent"): without it hovering costs nothing, and with truncation bootstrapped a policy
+  // that stalls in front of an obstacle or the goal loses nothing (docs/training.md).
+  double progress_time_cost = 0.0;
   double crash_contact_s = 0.5;        // continuous contact this long -> crash
   double crash_tilt_rad = 60.0 * M_PI / 180.0;
   uint32_t t_max_steps = 600;

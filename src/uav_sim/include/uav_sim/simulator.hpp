@@ -65,6 +65,9 @@ class Simulator {
   bool holdingPosition() const;        // setpoint timed out
   uint64_t rejectedSetpoints() const;  // since construction
   const SimConfig& config() const;
+  // The goal radius from the next reset() on (a training curriculum stage); 0 restores the
+  // configured reward.goal_radius_m. Throws std::invalid_argument unless 0 or finite and > 0.
+  void setGoalRadius(double radius_m);
 
   const Layout& layout() const;                     // the current episode's layout
   std::vector<Eigen::Vector2d> moverPositions_m() const;  // moving obstacle centres now

@@ -1,0 +1,86 @@
+"""A training run's learning curve as a markdown table, from its logs (episodes.csv, updates.csv).
+
+    python -m ppo_trainer.train_summary RUN_DIR [--windows 8]
+
+The run is cut into equal windows of training steps; per window: episodes, success rate, mean
+return and progress term, collisions per episode, the split of episode endings, and the policy
+entropy at the window's last update. This is the table docs/training.md quotes for each probe.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+from typing import Dict, List, Optional
+
+from ppo_trainer.lcm_codec import END_CRASH, END_GOAL, END_OUT_OF_BOUNDS, END_TIME_LIMIT
+
+END_REASONS = (END_GOAL, END_CRASH, END_OUT_OF_BOUNDS, END_TIME_LIMIT)
+
+
+def _read(path: str) -> List[Dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _mean(xs: List[float]) -> float:
+    return sum(xs) / len(xs) if xs else math.nan
+
+
+def summarise(run_dir: str, windows: int = 8) -> str:
+    logs = os.path.join(run_dir, "logs")
+    updates = _read(os.path.join(logs, "updates.csv"))
+    episodes = _read(os.path.join(logs, "episodes.csv"))
+    if not updates:
+        raise ValueError(f"{logs}/updates.csv has no update yet")
+    step_of_update = {int(u["update"]): int(u["training_step"]) for u in updates}
+    total = max(step_of_update.values())
+    width = max(1, math.ceil(total / windows))
+    rows = []
+    for w in range(windows):
+        lo, hi = w * width, min(total, (w + 1) * width)
+        # An episode belongs to the window of the training step at which it was logged.
+        eps = [e for e in episodes if lo <= step_of_update.get(int(e["update"]), 0) < hi
+               or (w == windows - 1 and step_of_update.get(int(e["update"]), 0) == hi)]
+        ups = [u for u in updates if lo < int(u["training_step"]) <= hi]
+        ends = {r: sum(1 for e in eps if int(e["end_reason"]) == r) for r in END_REASONS}
+        n = len(eps)
+        rows.append([
+            f"{lo / 1000:.0f}k-{hi / 1000:.0f}k", str(n),
+            f"{100.0 * ends[END_GOAL] / n:.1f}" if n else "-",
+            f"{_mean([float(e['raw_return']) for e in eps]):.0f}" if n else "-",
+            f"{_mean([float(e['progress']) for e in eps]):.0f}" if n else "-",
+            f"{_mean([float(e['collisions']) for e in eps]):.2f}" if n else "-",
+            " / ".join(str(ends[r]) for r in END_REASONS),
+            f"{float(ups[-1]['entropy']):.2f}" if ups else "-",
+        ])
+    head = ["steps", "episodes", "success %", "return", "progress", "collisions/ep",
+            "goal / crashed / out / time limit", "entropy"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    last = updates[-1]
+    lines.append("")
+    lines.append(f"{total} steps in {float(last['wall_s']) / 60:.1f} min "
+                 f"({total / max(float(last['wall_s']), 1e-9):.0f} steps/s), {len(episodes)} episodes, "
+                 f"{last['lost']} chunks counted lost")
+    return "\n".join(lines)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run_dir")
+    p.add_argument("--windows", type=int, default=8)
+    args = p.parse_args(argv)
+    try:
+        print(summarise(args.run_dir, args.windows))
+    except (OSError, ValueError, KeyError) as err:
+        print(f"train_summary: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

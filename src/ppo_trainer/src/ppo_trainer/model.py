@@ -21,6 +21,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from ppo_trainer.fused_lstm import lstm_sequence
+
 VARIANTS = ("mlp", "lstm", "transformer", "dual")
 FUSIONS = ("gate", "sum", "concat")
 # Columns of a replay output row (docs/weight_format.md: reference.outputs, OUT.npy).
@@ -291,41 +293,12 @@ class PolicyNet(nn.Module):
 
     def _lstm_full(self, e: Tensor, starts: Tensor, state: Optional[Tuple[Tensor, Tensor]]
                    ) -> Tuple[Tensor, Tuple[Tensor, Tensor]]:
-        """nn.LSTM over the episode segments of every row, packed into one call."""
-        bsz, seq, width = e.shape
-        hidden = self.config.lstm_hidden
+        """self.lstm's maths over every row, its state zeroed at each episode start (fused_lstm:
+        one autograd node instead of nn.LSTM's per-step cell ops)."""
         if state is None:
-            h0 = e.new_zeros(1, bsz, hidden)
-            c0 = e.new_zeros(1, bsz, hidden)
-        else:
-            h0, c0 = state
-        seg_start = starts.clone()
-        seg_start[:, 0] = True
-        if not bool(seg_start[:, 1:].any()):
-            keep = (~starts[:, 0]).to(e.dtype)[None, :, None]
-            out, (hn, cn) = self.lstm(e, (h0 * keep, c0 * keep))
-            return out, (hn, cn)
-        flat_start = seg_start.reshape(-1)
-        seg_id = torch.cumsum(flat_start.to(torch.long), 0) - 1  # (B*T,), row-major
-        t_idx = torch.arange(seq, device=e.device).expand(bsz, seq)
-        seg_t0 = torch.cummax(torch.where(seg_start, t_idx, torch.zeros_like(t_idx)), dim=1).values
-        pos = (t_idx - seg_t0).reshape(-1)
-        n_seg = int(seg_id[-1]) + 1
-        lengths = torch.bincount(seg_id, minlength=n_seg)
-        padded = e.new_zeros(n_seg, int(lengths.max()), width)
-        padded = padded.index_put((seg_id, pos), e.reshape(-1, width))
-        # Each row's first segment continues the given state unless the row starts an episode.
-        first_seg = torch.cumsum(seg_start.sum(dim=1), 0) - seg_start.sum(dim=1)  # (B,)
-        keep = (~starts[:, 0]).to(e.dtype)[:, None]
-        h_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), h0[0] * keep)
-        c_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), c0[0] * keep)
-        packed = nn.utils.rnn.pack_padded_sequence(padded, lengths.cpu(), batch_first=True,
-                                                   enforce_sorted=False)
-        out_packed, (hn, cn) = self.lstm(packed, (h_seg[None], c_seg[None]))
-        out, _ = nn.utils.rnn.pad_packed_sequence(out_packed, batch_first=True)
-        h_all = out[seg_id, pos].reshape(bsz, seq, hidden)
-        last_seg = first_seg + seg_start.sum(dim=1) - 1
-        return h_all, (hn[:, last_seg], cn[:, last_seg])
+            zeros = e.new_zeros(e.shape[0], self.config.lstm_hidden)
+            return lstm_sequence(self.lstm, e, starts, zeros, zeros)
+        return lstm_sequence(self.lstm, e, starts, state[0][0], state[1][0])
 
     def _transformer_full(self, e: Tensor, starts: Tensor, steps: Tensor,
                           context: Optional[TransformerContext]) -> Tensor:

@@ -293,3 +293,23 @@ def test_export_refuses_fusion_for_single_branch(tmp_path, capsys):
     assert export.main(["--variant", "lstm", "--fusion", "gate", "--out", str(tmp_path / "x")]) == 2
     assert "dual variant only" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("variant,fusion", CASES)
+def test_sequence_form_reference_equals_the_stream_and_passes_the_reader(tmp_path, variant, fusion):
+    from ppo_trainer.model import replay_sequence, replay_stream
+    from ppo_trainer.weights import encode_weight_file
+    # t_max below the reference length: the stream resets its memory inside the sequence.
+    torch.manual_seed(4)
+    model = PolicyNet(PolicyConfig(variant=variant, fusion=fusion, t_max=50))
+    export.randomise_for_parity(model, 4)
+    model.eval()
+    x = reference_inputs(model.config, seed=2)
+    stream, seq = replay_stream(model, x), replay_sequence(model, x)
+    assert np.array_equal(np.isnan(stream), np.isnan(seq))
+    assert np.nanmax(np.abs(stream - seq)) <= 1e-5
+    data = encode_weight_file(model, 3, 99, reference_seed=2, reference_form="sequence")
+    wf = decode_weight_file(data)  # the reader replays the streaming form
+    assert np.array_equal(wf.tensors[REF_OUTPUTS], seq, equal_nan=True)
+    with pytest.raises(ValueError, match="reference_form"):
+        encode_weight_file(model, reference_form="fast")

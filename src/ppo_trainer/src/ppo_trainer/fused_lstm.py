@@ -30,31 +30,39 @@ class _LSTMRecurrence(torch.autograd.Function):
         steps, bsz, four_h = xg.shape
         hid = four_h // 4
         act = torch.empty_like(xg)  # activated gates i, f, g, o
-        h_in = xg.new_empty(steps, bsz, hid)  # state entering step t, after the reset
-        c_in = xg.new_empty(steps, bsz, hid)
+        c_out = xg.new_empty(steps, bsz, hid)
         tanh_c = xg.new_empty(steps, bsz, hid)
         h_out = xg.new_empty(steps, bsz, hid)
-        c = c0
-        w_t = w_hh.t()
-        h = h0
-        for t in range(steps):
-            torch.mul(h, keep[t], out=h_in[t])
-            torch.mul(c, keep[t], out=c_in[t])
-            a = torch.addmm(xg[t], h_in[t], w_t, out=act[t])
-            a[:, :2 * hid].sigmoid_()
-            a[:, 2 * hid:3 * hid].tanh_()
-            a[:, 3 * hid:].sigmoid_()
-            c = torch.addcmul(a[:, hid:2 * hid] * c_in[t], a[:, :hid], a[:, 2 * hid:3 * hid])
-            torch.tanh(c, out=tanh_c[t])
-            h = torch.mul(a[:, 3 * hid:], tanh_c[t], out=h_out[t])
-        ctx.save_for_backward(act, h_in, c_in, tanh_c, keep, w_hh)
-        return h_out, c
+        resets = (keep[:, :, 0] == 0).any(dim=1).tolist()
+        # Per-step views made once: indexing inside the loop costs more than the maths.
+        views = zip(xg.unbind(0), keep.unbind(0), act.unbind(0), act[:, :, :2 * hid].unbind(0),
+                    act[:, :, :hid].unbind(0), act[:, :, hid:2 * hid].unbind(0),
+                    act[:, :, 2 * hid:3 * hid].unbind(0), act[:, :, 3 * hid:].unbind(0),
+                    c_out.unbind(0), tanh_c.unbind(0), h_out.unbind(0), resets)
+        # OpenBLAS multiplies a few rows by a transposed view ~3x slower than by a copy.
+        w_t = w_hh.t().contiguous()
+        h, c = h0, c0
+        for x_t, keep_t, a, a_if, a_i, a_f, a_g, a_o, c_t, tc_t, h_t, reset in views:
+            if reset:
+                h, c = h * keep_t, c * keep_t
+            torch.addmm(x_t, h, w_t, out=a)
+            a_if.sigmoid_()
+            a_g.tanh_()
+            a_o.sigmoid_()
+            c = torch.addcmul(a_f * c, a_i, a_g, out=c_t)
+            h = torch.mul(a_o, torch.tanh(c, out=tc_t), out=h_t)
+        ctx.save_for_backward(act, c_out, tanh_c, h_out, keep, h0, c0, w_hh)
+        ctx.resets = resets
+        return h_out, c_out[-1].clone()
 
     @staticmethod
     def backward(ctx: Any, d_h_out: Tensor, d_c_last: Tensor):
-        act, h_in, c_in, tanh_c, keep, w_hh = ctx.saved_tensors
+        act, c_out, tanh_c, h_out, keep, h0, c0, w_hh = ctx.saved_tensors
         steps, bsz, four_h = act.shape
         hid = four_h // 4
+        # The state entering each step, after its reset.
+        h_in = torch.cat([h0[None], h_out[:-1]]) * keep
+        c_in = torch.cat([c0[None], c_out[:-1]]) * keep
         i, f, g, o = act.split(hid, dim=2)
         # Per step, d(pre-activation) = [dc, dc, dc, dh] * m with everything that does not
         # depend on the recurrence folded into m once: the factors of c' = f c + i g and
@@ -63,17 +71,22 @@ class _LSTMRecurrence(torch.autograd.Function):
         k = o * (1 - tanh_c * tanh_c)  # dh -> dc through h = o tanh(c)
         f_keep = f * keep  # dc -> dc of the previous step, through the reset
         d_pre = torch.empty_like(act)
-        lanes = act.new_empty(bsz, 4, hid)  # [dc, dc, dc, dh]
-        dh = torch.zeros_like(h_in[0])
+        views = zip(reversed(d_h_out.unbind(0)), reversed(k.unbind(0)), reversed(d_pre.unbind(0)),
+                    reversed(m[:, :, :3 * hid].reshape(steps, bsz, 3, hid).unbind(0)),
+                    reversed(d_pre[:, :, :3 * hid].view(steps, bsz, 3, hid).unbind(0)),
+                    reversed(m[:, :, 3 * hid:].unbind(0)), reversed(d_pre[:, :, 3 * hid:].unbind(0)),
+                    reversed(keep.unbind(0)), reversed(f_keep.unbind(0)), reversed(ctx.resets))
+        dh = torch.zeros_like(h0)
         dc = d_c_last
-        for t in range(steps - 1, -1, -1):
-            dh = dh + d_h_out[t]
-            dc = torch.addcmul(dc, dh, k[t])
-            lanes[:, :3] = dc[:, None]
-            lanes[:, 3] = dh
-            torch.mul(lanes.view(bsz, four_h), m[t], out=d_pre[t])
-            dh = torch.mm(d_pre[t], w_hh).mul_(keep[t])
-            dc = dc * f_keep[t]
+        for dh_out_t, k_t, d_t, m_ifg, d_ifg, m_o, d_o, keep_t, fk_t, reset in views:
+            dh = dh + dh_out_t
+            dc = torch.addcmul(dc, dh, k_t)
+            torch.mul(dc[:, None], m_ifg, out=d_ifg)
+            torch.mul(dh, m_o, out=d_o)
+            dh = torch.mm(d_t, w_hh)
+            if reset:
+                dh.mul_(keep_t)
+            dc = dc * fk_t
         d_w_hh = torch.mm(d_pre.view(-1, four_h).t(), h_in.view(-1, hid))
         return d_pre, None, dh, dc, d_w_hh
 

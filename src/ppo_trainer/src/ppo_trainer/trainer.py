@@ -196,7 +196,7 @@ class Trainer:
         return os.path.abspath(os.path.join(self.weights_dir, f"policy_{version:06d}.uavw"))
 
     def _export(self) -> None:
-        data = encode_weight_file(self.model, self.version, self.training_step)
+        data = encode_weight_file(self.model, self.version, self.training_step, reference_form="sequence")
         path = self.weight_path(self.version)
         write_bytes_atomic(path, data)
         write_bytes_atomic(os.path.join(self.weights_dir, "policy_latest.uavw"), data)

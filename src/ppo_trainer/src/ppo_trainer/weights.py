@@ -7,6 +7,7 @@ order, and raises `WeightFileError` naming the fault.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -20,7 +21,8 @@ import numpy as np
 import torch
 
 from ppo_trainer import __version__
-from ppo_trainer.model import FUSIONS, OUTPUT_COLUMNS, VARIANTS, PolicyConfig, PolicyNet, replay_stream
+from ppo_trainer.model import (FUSIONS, OUTPUT_COLUMNS, VARIANTS, PolicyConfig, PolicyNet, replay_sequence,
+                               replay_stream)
 
 MAGIC = b"UAVDMPW1"
 FORMAT_VERSION = 1
@@ -29,6 +31,7 @@ SHA_BYTES = 32
 REF_INPUTS = "reference.inputs"
 REF_OUTPUTS = "reference.outputs"
 DEFAULT_TOLERANCE = 1e-4
+REFERENCE_FORMS = {"stream": replay_stream, "sequence": replay_sequence}
 # Header keys and what they hold, in the order the writer emits them.
 _INT, _NUM, _STR = "int", "number", "string"
 HEADER_KEYS: Tuple[Tuple[str, str], ...] = (
@@ -130,6 +133,14 @@ def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=4)
+def _cached_reference_inputs(config_json: str, seed: int) -> np.ndarray:
+    """reference_inputs, made once per model configuration and seed (the same every export)."""
+    arr = reference_inputs(PolicyConfig.from_dict(json.loads(config_json)), seed)
+    arr.setflags(write=False)
+    return arr
+
+
 # ----- writing -----
 def _tensor_arrays(model: PolicyNet) -> List[Tuple[str, np.ndarray]]:
     return [(name, t.detach().cpu().to(torch.float32).contiguous().numpy())
@@ -137,15 +148,21 @@ def _tensor_arrays(model: PolicyNet) -> List[Tuple[str, np.ndarray]]:
 
 
 def encode_weight_file(model: PolicyNet, policy_version: int = 0, training_step: int = 0,
-                       reference_seed: int = 0, tolerance: float = DEFAULT_TOLERANCE) -> bytes:
-    """The whole file as bytes; reference outputs come from the streaming model."""
+                       reference_seed: int = 0, tolerance: float = DEFAULT_TOLERANCE,
+                       reference_form: str = "stream") -> bytes:
+    """The whole file as bytes. reference_form "stream": the reference outputs come from the
+    streaming model, the algorithm the C++ core mirrors (parity files); "sequence": from the
+    full-sequence form in one pass, the form the trainer trains, equal to the streaming form
+    within 1e-5 (test_model.py) at a tenth of the cost (the trainer exports every update)."""
     if policy_version < 0 or training_step < 0:
         raise ValueError("policy_version and training_step are unsigned")
+    if reference_form not in REFERENCE_FORMS:
+        raise ValueError(f"reference_form must be one of {sorted(REFERENCE_FORMS)}, got {reference_form!r}")
     c = model.config
     was_training = model.training
     model.eval()
-    ref_in = reference_inputs(c, reference_seed)
-    ref_out = replay_stream(model, ref_in)
+    ref_in = _cached_reference_inputs(json.dumps(c.to_dict(), sort_keys=True), reference_seed)
+    ref_out = REFERENCE_FORMS[reference_form](model, ref_in)
     model.train(was_training)
     arrays = _tensor_arrays(model) + [(REF_INPUTS, ref_in), (REF_OUTPUTS, ref_out)]
     entries, offset = [], 0

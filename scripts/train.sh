@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `make train` (fast path): ppo_trainer (torch on one thread) fed over LCM by WORKERS
+# `make train` (fast path): ppo_trainer (one thread, two during updates) fed over LCM by WORKERS
 # rollout_worker processes of ENVS simulated corridors each. Stops at STEPS training steps;
 # Ctrl-C stops everything cleanly (workers end their episodes, the trainer keeps its last
 # checkpoint). Rollout and update alternate (on-policy), so the workers and the trainer take

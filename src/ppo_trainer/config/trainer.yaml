@@ -13,6 +13,7 @@ reward_scale: true       # running std of the discounted return, clipped to +-re
 reward_clip: 10.0
 obs_norm: false          # inputs are already O(1) (DESIGN 4.2)
 seed: 0
+update_threads: 2        # torch + OpenBLAS threads during an update (producers wait then); 1 otherwise
 
 ppo:
   gamma: 0.99

@@ -11,6 +11,7 @@ are recomputed for every minibatch with the current weights, without gradient.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, fields
 from typing import Dict, List, Optional, Tuple
 
@@ -103,6 +104,8 @@ class UpdateStats:
     steps: int = 0
     train_steps: int = 0
     minibatches: int = 0
+    check_s: float = 0.0  # wall clock of the log-prob check
+    epochs_s: float = 0.0  # wall clock of the epochs (context, forward, backward, Adam)
 
     def to_dict(self) -> Dict[str, float]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -385,7 +388,10 @@ class PPOUpdater:
                          train_steps=int(batch.train.sum()))
         self.model.train()
         cached = cfg.context_refresh == "update"
+        t0 = time.perf_counter()
         st.max_log_prob_diff, st.max_value_diff, st.gate_mean, context = self.check(batch, version, cached)
+        t1 = time.perf_counter()
+        st.check_s = t1 - t0
         tr = batch.train
         st.explained_variance = explained_variance(batch.old_value[tr].numpy(), batch.returns[tr].numpy())
         sums: Dict[str, float] = {"pg": 0.0, "v": 0.0, "ent": 0.0, "kl": 0.0, "clip": 0.0, "gn": 0.0}
@@ -424,6 +430,7 @@ class PPOUpdater:
             st.clipfrac = sums["clip"] / n_mb
             st.grad_norm = sums["gn"] / n_mb
         st.minibatches = n_mb
+        st.epochs_s = time.perf_counter() - t1
         return st
 
     def state_dict(self) -> Dict[str, object]:

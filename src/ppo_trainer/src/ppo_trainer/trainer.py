@@ -34,6 +34,7 @@ from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
 from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
 from ppo_trainer.segments import SegmentBuilder
+from ppo_trainer.threads import compute_threads, set_compute_threads
 from ppo_trainer.train_log import TrainLog, episode_summary
 from ppo_trainer.weights import encode_weight_file, write_bytes_atomic
 
@@ -58,6 +59,9 @@ class TrainerConfig:
     obs_norm: bool = False
     obs_norm_min_std: float = 1e-2
     seed: int = 0
+    # Compute threads (torch and OpenBLAS) from the batch to the announce, while the producers
+    # wait for the next version and the cores are free; one otherwise (docs/training.md, Speed).
+    update_threads: int = 2
     # files
     out_dir: str = "runs/train"
     checkpoint_every: int = 1
@@ -118,7 +122,9 @@ class UpdateResult:
 class Trainer:
     def __init__(self, cfg: TrainerConfig, use_lcm: bool = True,
                  clock: Callable[[], float] = time.monotonic) -> None:
-        torch.set_num_threads(1)
+        if cfg.update_threads < 1:
+            raise ValueError(f"update_threads must be >= 1, got {cfg.update_threads}")
+        set_compute_threads(1)
         self.cfg = cfg
         self.clock = clock
         self.t0 = clock()
@@ -290,22 +296,32 @@ class Trainer:
 
     # ----- the update -----
     def update(self) -> UpdateResult:
+        """Producers wait from here to the announce (inside _export): that part runs on
+        update_threads compute threads, the rest (checkpoint, intake) on one."""
         t_start = self.clock()
-        segments = self.segments.take(self.version - self.cfg.max_lag)
-        batch = build_batch(segments, self.model, self.scaler if self.cfg.reward_scale else None, self.cfg.ppo)
-        stats = self.updater.update(batch, self.version)
-        if self.cfg.obs_norm:
-            self._update_obs_norm(batch.obs[batch.valid].numpy())
-        lag = int(self.version - batch.version[batch.valid].min()) if bool(batch.valid.any()) else 0
-        self.version += 1
-        self.training_step += stats.steps
-        self.update_index += 1
-        self._grant_quotas()
-        self._export()
+        phase = {"batch_s": time.perf_counter()}
+        with compute_threads(self.cfg.update_threads):
+            segments = self.segments.take(self.version - self.cfg.max_lag)
+            batch = build_batch(segments, self.model, self.scaler if self.cfg.reward_scale else None, self.cfg.ppo)
+            phase["batch_s"] = time.perf_counter() - phase["batch_s"]
+            stats = self.updater.update(batch, self.version)
+            if self.cfg.obs_norm:
+                self._update_obs_norm(batch.obs[batch.valid].numpy())
+            lag = int(self.version - batch.version[batch.valid].min()) if bool(batch.valid.any()) else 0
+            self.version += 1
+            self.training_step += stats.steps
+            self.update_index += 1
+            self._grant_quotas()
+            phase["export_s"] = time.perf_counter()
+            self._export()
+            phase["export_s"] = time.perf_counter() - phase["export_s"]
+        phase["checkpoint_s"] = time.perf_counter()
         if self.update_index % self.cfg.checkpoint_every == 0:
             self.save_checkpoint()
+        phase["checkpoint_s"] = time.perf_counter() - phase["checkpoint_s"]
         update_s = self.clock() - t_start
         row = self._update_row(stats, update_s, lag)
+        row.update(phase)
         self.log.log_update(row)
         self._reached_at = None
         self._last_progress = self.clock()
@@ -338,7 +354,7 @@ class Trainer:
         }
         row.update({f: getattr(st, f) for f in ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
                                                 "explained_variance", "gate_mean", "grad_norm",
-                                                "max_log_prob_diff", "max_value_diff")})
+                                                "max_log_prob_diff", "max_value_diff", "check_s", "epochs_s")})
         row.update(episode_summary(self._episodes_since))
         self._episodes_since = []
         return row

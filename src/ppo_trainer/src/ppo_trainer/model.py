@@ -21,6 +21,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from ppo_trainer.fused_lstm import lstm_sequence
 from ppo_trainer.observation import OBS_DIM
 
 VARIANTS = ("mlp", "lstm", "transformer", "dual")
@@ -298,41 +299,12 @@ class PolicyNet(nn.Module):
 
     def _lstm_full(self, e: Tensor, starts: Tensor, state: Optional[Tuple[Tensor, Tensor]]
                    ) -> Tuple[Tensor, Tuple[Tensor, Tensor]]:
-        """nn.LSTM over the episode segments of every row, packed into one call."""
-        bsz, seq, width = e.shape
-        hidden = self.config.lstm_hidden
+        """self.lstm's maths over every row, its state zeroed at each episode start (fused_lstm:
+        one autograd node instead of nn.LSTM's per-step cell ops)."""
         if state is None:
-            h0 = e.new_zeros(1, bsz, hidden)
-            c0 = e.new_zeros(1, bsz, hidden)
-        else:
-            h0, c0 = state
-        seg_start = starts.clone()
-        seg_start[:, 0] = True
-        if not bool(seg_start[:, 1:].any()):
-            keep = (~starts[:, 0]).to(e.dtype)[None, :, None]
-            out, (hn, cn) = self.lstm(e, (h0 * keep, c0 * keep))
-            return out, (hn, cn)
-        flat_start = seg_start.reshape(-1)
-        seg_id = torch.cumsum(flat_start.to(torch.long), 0) - 1  # (B*T,), row-major
-        t_idx = torch.arange(seq, device=e.device).expand(bsz, seq)
-        seg_t0 = torch.cummax(torch.where(seg_start, t_idx, torch.zeros_like(t_idx)), dim=1).values
-        pos = (t_idx - seg_t0).reshape(-1)
-        n_seg = int(seg_id[-1]) + 1
-        lengths = torch.bincount(seg_id, minlength=n_seg)
-        padded = e.new_zeros(n_seg, int(lengths.max()), width)
-        padded = padded.index_put((seg_id, pos), e.reshape(-1, width))
-        # Each row's first segment continues the given state unless the row starts an episode.
-        first_seg = torch.cumsum(seg_start.sum(dim=1), 0) - seg_start.sum(dim=1)  # (B,)
-        keep = (~starts[:, 0]).to(e.dtype)[:, None]
-        h_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), h0[0] * keep)
-        c_seg = e.new_zeros(n_seg, hidden).index_put((first_seg,), c0[0] * keep)
-        packed = nn.utils.rnn.pack_padded_sequence(padded, lengths.cpu(), batch_first=True,
-                                                   enforce_sorted=False)
-        out_packed, (hn, cn) = self.lstm(packed, (h_seg[None], c_seg[None]))
-        out, _ = nn.utils.rnn.pad_packed_sequence(out_packed, batch_first=True)
-        h_all = out[seg_id, pos].reshape(bsz, seq, hidden)
-        last_seg = first_seg + seg_start.sum(dim=1) - 1
-        return h_all, (hn[:, last_seg], cn[:, last_seg])
+            zeros = e.new_zeros(e.shape[0], self.config.lstm_hidden)
+            return lstm_sequence(self.lstm, e, starts, zeros, zeros)
+        return lstm_sequence(self.lstm, e, starts, state[0][0], state[1][0])
 
     def _transformer_full(self, e: Tensor, starts: Tensor, steps: Tensor,
                           context: Optional[TransformerContext]) -> Tensor:
@@ -468,16 +440,21 @@ def _mv(layer: nn.Linear, x: Tensor) -> Tensor:
     return torch.addmv(layer.bias, layer.weight, x)
 
 
-@torch.no_grad()
-def replay_stream(model: PolicyNet, inputs: np.ndarray) -> np.ndarray:
-    """Streams a (T, 1 + obs_dim) array (column 0 = 1.0 at an episode start) through `step`;
-    returns (T, 10): mean (act_dim), log_std (act_dim), value, gate_mean (NaN without a gate)."""
+def _replay_obs(model: PolicyNet, inputs: np.ndarray) -> Tensor:
     c = model.config
     if inputs.ndim != 2 or inputs.shape[1] != 1 + c.obs_dim:
         raise ValueError(f"inputs must be (T, {1 + c.obs_dim}), got {inputs.shape}")
     if c.act_dim * 2 + 2 != OUTPUT_COLUMNS:
         raise ValueError(f"act_dim {c.act_dim} does not fit the {OUTPUT_COLUMNS}-column output")
-    obs = torch.from_numpy(np.ascontiguousarray(inputs[:, 1:], dtype=np.float32))
+    return torch.from_numpy(np.ascontiguousarray(inputs[:, 1:], dtype=np.float32))
+
+
+@torch.no_grad()
+def replay_stream(model: PolicyNet, inputs: np.ndarray) -> np.ndarray:
+    """Streams a (T, 1 + obs_dim) array (column 0 = 1.0 at an episode start) through `step`;
+    returns (T, 10): mean (act_dim), log_std (act_dim), value, gate_mean (NaN without a gate)."""
+    c = model.config
+    obs = _replay_obs(model, inputs)
     out = np.full((inputs.shape[0], OUTPUT_COLUMNS), np.nan, dtype=np.float32)
     st = model.initial_state()
     a = c.act_dim
@@ -488,6 +465,32 @@ def replay_stream(model: PolicyNet, inputs: np.ndarray) -> np.ndarray:
         out[t, 2 * a] = float(r.value)
         if r.gate_mean is not None:
             out[t, 2 * a + 1] = float(r.gate_mean)
+    return out
+
+
+@torch.no_grad()
+def replay_sequence(model: PolicyNet, inputs: np.ndarray) -> np.ndarray:
+    """`replay_stream`'s rows from the full-sequence form in one pass: the same numbers within
+    1e-5 (test_model.py) at a tenth of the cost. A memory reset of the stream (its first step,
+    an episode start, t_max steps) is an episode start here."""
+    c = model.config
+    obs = _replay_obs(model, inputs)
+    starts = np.zeros(inputs.shape[0], bool)
+    steps = np.zeros(inputs.shape[0], np.int64)
+    p = 0
+    for t in range(inputs.shape[0]):
+        if t == 0 or inputs[t, 0] == 1.0 or p >= c.t_max:
+            starts[t], p = True, 0
+        steps[t] = p
+        p += 1
+    r = model(obs[None], torch.from_numpy(starts)[None], torch.from_numpy(steps)[None])
+    out = np.full((inputs.shape[0], OUTPUT_COLUMNS), np.nan, dtype=np.float32)
+    a = c.act_dim
+    out[:, :a] = r.mean[0].numpy()
+    out[:, a:2 * a] = r.log_std.numpy()
+    out[:, 2 * a] = r.value[0].numpy()
+    if r.gate_mean is not None:
+        out[:, 2 * a + 1] = r.gate_mean[0].numpy()
     return out
 
 

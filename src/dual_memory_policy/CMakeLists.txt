@@ -76,6 +76,35 @@ foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
     COMMENT "exporting reference weights ${model}.uavw with ppo_trainer.export")
   list(APPEND DMP_TEST_FILES ${out})
 endforeach()
+# A second file per model (seed 8) and the torch reference of swaps between the two mid-episode
+# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
+# generated uavnav LCM types) for a chunk that starts at a swap.
+set(DMP_SWAP_CASES)
+foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
+  if(model MATCHES "^dual_(.*)$")
+    set(args --variant dual --fusion ${CMAKE_MATCH_1})
+  else()
+    set(args --variant ${model})
+  endif()
+  set(other ${DMP_TEST_DATA}/${model}_seed8.uavw)
+  add_custom_command(OUTPUT ${other}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
+            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 8 --out ${other}
+    DEPENDS ${DMP_TRAINER_PY}
+    COMMENT "exporting reference weights ${model}_seed8.uavw with ppo_trainer.export")
+  set(cases ${DMP_TEST_DATA}/swap_${model}_in.npy ${DMP_TEST_DATA}/swap_${model}_out.npy)
+  add_custom_command(OUTPUT ${cases}
+    COMMAND ${CMAKE_COMMAND} -E env
+            PYTHONPATH=${DMP_TRAINER_SRC}:${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}
+            ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
+            ${DMP_TEST_DATA}/${model}.uavw ${other} ${DMP_TEST_DATA}/swap_${model}
+    DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${other} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
+            ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
+    COMMENT "computing the torch reference of weight swaps mid-episode (${model})")
+  list(APPEND DMP_TEST_FILES ${other})
+  list(APPEND DMP_SWAP_CASES ${cases})
+endforeach()
 # log N(u; mean, sigma) cases computed by torch.distributions.Normal
 set(DMP_LOGPROB_CASES ${DMP_TEST_DATA}/torch_logprob_cases.txt)
 add_custom_command(OUTPUT ${DMP_LOGPROB_CASES}
@@ -83,7 +112,9 @@ add_custom_command(OUTPUT ${DMP_LOGPROB_CASES}
   COMMAND ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_logprob_cases.py ${DMP_LOGPROB_CASES}
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_logprob_cases.py
   COMMENT "computing log-prob cases with torch")
-add_custom_target(dual_memory_policy_test_data ALL DEPENDS ${DMP_TEST_FILES} ${DMP_LOGPROB_CASES})
+add_custom_target(dual_memory_policy_test_data ALL DEPENDS ${DMP_TEST_FILES} ${DMP_LOGPROB_CASES}
+  ${DMP_SWAP_CASES})
+add_dependencies(dual_memory_policy_test_data uav_nav_msgs_lcm)  # ppo_trainer.ppo imports uavnav
 
 # Per-step latency per variant and the per-env cost of 16 streams; `make bench` runs it.
 add_executable(bench_policy bench/bench_policy.cpp)
@@ -94,7 +125,7 @@ add_dependencies(bench_policy dual_memory_policy_test_data)
 # ---- tests of the core (gtest, no ROS) ------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   foreach(t test_policy_parity test_weight_file_errors test_sampler test_observation
-            test_policy_swap)
+            test_policy_swap test_policy_continue)
     catkin_add_gtest(${t} test/${t}.cpp)
     target_link_libraries(${t} dual_memory_policy_core gtest_main)
     target_compile_definitions(${t} PRIVATE DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")

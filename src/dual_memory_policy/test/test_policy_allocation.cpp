@@ -1,5 +1,5 @@
-// step() and reset() allocate nothing, for every variant, one stream and 16 streams, across
-// episode resets and the t_max memory horizon. Two independent guards: Eigen's runtime malloc
+// step(), evaluate(), reset() and continueFrom() allocate nothing, for every variant, one stream
+// and 16 streams, across episode resets, the t_max memory horizon and weight swaps. Two independent guards: Eigen's runtime malloc
 // check (this binary compiles the core with EIGEN_RUNTIME_NO_MALLOC and asserts on) and a
 // counter on every malloc-family call of the process.
 #include <gtest/gtest.h>
@@ -126,6 +126,29 @@ TEST_P(AllocationTest, test_batched_step_of_16_streams_allocates_nothing) {
   batch.step(obs.data(), out.data());
   const long allocations = window.stop();
   EXPECT_EQ(allocations, 0);
+  EXPECT_TRUE(std::isfinite(out[0].value));
+}
+
+TEST_P(AllocationTest, test_value_pass_and_memory_takeover_of_16_streams_allocate_nothing) {
+  const dmp::WeightFile file = load();
+  const dmp::WeightFile other = dmp::WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/" +
+                                                      GetParam() + "_seed8.uavw");
+  constexpr int kStreams = 16;
+  const std::vector<float> obs = randomObservations(kStreams, 3);
+  dmp::PolicyBatch a(file, kStreams), b(other, kStreams);
+  std::vector<dmp::PolicyOutput> out(kStreams);
+  AllocationWindow window;
+  for (int t = 0; t < 400; ++t) {
+    if (t % 37 == 0) a.reset(t % kStreams);
+    a.step(obs.data(), out.data());
+    if (t % 50 == 0) a.evaluate(obs.data(), out.data());
+  }
+  const bool kept = b.continueFrom(a);
+  b.step(obs.data(), out.data());
+  b.evaluate(obs.data(), out.data());
+  const long allocations = window.stop();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_TRUE(kept);
   EXPECT_TRUE(std::isfinite(out[0].value));
 }
 

@@ -1,5 +1,6 @@
-// Live weight swap: a model prepared on a loading thread is adopted between two steps, with
-// fresh memory, and the retired model is freed on the loading thread, never the stepping one.
+// Live weight swap: a model prepared on a loading thread is adopted between two steps, taking
+// over the current model's memory, and the retired model is freed on the loading thread, never
+// the stepping one.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -31,10 +32,14 @@ bool sameOutput(const dmp::PolicyOutput& a, const dmp::PolicyOutput& b) {
          (a.gate_mean == b.gate_mean || (std::isnan(a.gate_mean) && std::isnan(b.gate_mean)));
 }
 
-TEST(PolicySwap, test_swap_mid_stream_gives_outputs_of_a_fresh_new_model) {
+TEST(PolicySwap, test_swap_mid_stream_continues_the_memory_with_the_new_model) {
   const std::vector<float> obs = randomObservations(80, 4);
   dmp::PolicySwap swap(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("dual_gate"))));
-  for (int t = 0; t < 50; ++t) swap.current()->step(obs.data() + t * dmp::kObsDim);
+  dmp::Policy old_run(dmp::WeightFile::load(dataFile("dual_gate")));
+  for (int t = 0; t < 50; ++t) {
+    swap.current()->step(obs.data() + t * dmp::kObsDim);
+    old_run.step(obs.data() + t * dmp::kObsDim);
+  }
   EXPECT_FALSE(swap.adoptPending());  // nothing offered yet
 
   std::thread loader([&swap] {
@@ -42,30 +47,51 @@ TEST(PolicySwap, test_swap_mid_stream_gives_outputs_of_a_fresh_new_model) {
   });
   loader.join();
   ASSERT_TRUE(swap.adoptPending());
+  EXPECT_TRUE(swap.keptMemory());
   EXPECT_EQ(swap.current()->config().fusion, dmp::Fusion::kSum);
-  EXPECT_EQ(swap.current()->stepIndex(), 0);
+  EXPECT_EQ(swap.current()->stepIndex(), 50);
   EXPECT_EQ(swap.adoptions(), 1u);
 
+  dmp::Policy continued(dmp::WeightFile::load(dataFile("dual_sum")));
+  ASSERT_TRUE(continued.continueFrom(old_run));
   dmp::Policy fresh(dmp::WeightFile::load(dataFile("dual_sum")));
   for (int t = 50; t < 80; ++t) {
     const float* o = obs.data() + t * dmp::kObsDim;
-    EXPECT_TRUE(sameOutput(swap.current()->step(o), fresh.step(o))) << "step " << t;
+    const dmp::PolicyOutput got = swap.current()->step(o);
+    EXPECT_TRUE(sameOutput(got, continued.step(o))) << "step " << t;
+    EXPECT_FALSE(sameOutput(got, fresh.step(o))) << "step " << t;
   }
   EXPECT_FALSE(swap.adoptPending());
 }
 
-TEST(PolicySwap, test_swap_to_same_weights_resets_memory) {
+TEST(PolicySwap, test_offered_model_with_its_own_memory_takes_the_current_memory_instead) {
   const std::vector<float> obs = randomObservations(10, 5);
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile("dual_gate"));
   dmp::PolicySwap swap(std::make_unique<dmp::Policy>(file));
-  for (int t = 0; t < 5; ++t) swap.current()->step(obs.data() + t * dmp::kObsDim);
+  dmp::Policy no_swap(file);
+  for (int t = 0; t < 5; ++t) {
+    swap.current()->step(obs.data() + t * dmp::kObsDim);
+    no_swap.step(obs.data() + t * dmp::kObsDim);
+  }
   auto next = std::make_unique<dmp::Policy>(file);
   for (int t = 0; t < 3; ++t) next->step(obs.data() + t * dmp::kObsDim);  // dirty memory
   swap.offer(std::move(next));
   ASSERT_TRUE(swap.adoptPending());
-  dmp::Policy fresh(file);
-  EXPECT_TRUE(sameOutput(swap.current()->step(obs.data() + 9 * dmp::kObsDim),
-                         fresh.step(obs.data() + 9 * dmp::kObsDim)));
+  const dmp::PolicyOutput a = swap.current()->step(obs.data() + 9 * dmp::kObsDim);
+  const dmp::PolicyOutput b = no_swap.step(obs.data() + 9 * dmp::kObsDim);
+  EXPECT_NEAR(a.value, b.value, 1e-5f);
+  for (int i = 0; i < dmp::kActDim; ++i) EXPECT_NEAR(a.mean[i], b.mean[i], 1e-5f);
+  EXPECT_EQ(swap.current()->stepIndex(), 6);
+}
+
+TEST(PolicySwap, test_swap_to_another_memory_layout_starts_fresh) {
+  const std::vector<float> obs = randomObservations(10, 6);
+  dmp::PolicySwap swap(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("lstm"))));
+  for (int t = 0; t < 5; ++t) swap.current()->step(obs.data() + t * dmp::kObsDim);
+  swap.offer(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("dual_gate"))));
+  ASSERT_TRUE(swap.adoptPending());
+  EXPECT_FALSE(swap.keptMemory());
+  EXPECT_EQ(swap.current()->stepIndex(), 0);
 }
 
 // A model that records which thread destroys it.
@@ -78,9 +104,12 @@ struct Tracked {
     --live;
     if (std::this_thread::get_id() == stepper) ++destroyed_on_stepper;
   }
-  void reset() { resets++; }
+  bool continueFrom(const Tracked&) {
+    continuations++;
+    return true;
+  }
   int id;
-  int resets = 0;
+  int continuations = 0;
 };
 std::atomic<int> Tracked::live{0};
 std::atomic<int> Tracked::destroyed_on_stepper{0};
@@ -99,7 +128,7 @@ TEST(ModelSwap, test_unadopted_offer_is_replaced_and_freed_by_the_loader) {
     EXPECT_EQ(Tracked::live, 2);
     ASSERT_TRUE(swap.adoptPending());
     EXPECT_EQ(swap.current()->id, 2);
-    EXPECT_EQ(swap.current()->resets, 1);
+    EXPECT_EQ(swap.current()->continuations, 1);
     EXPECT_EQ(Tracked::live, 2);  // 0 is retired, waiting for the loader
     std::thread collector([&swap] { swap.collectRetired(); });
     collector.join();

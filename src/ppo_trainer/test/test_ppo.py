@@ -3,6 +3,7 @@ streaming producer made (stored LSTM state + Transformer context reproduce its n
 
 import copy
 import math
+from typing import Tuple
 
 import numpy as np
 import pytest
@@ -16,7 +17,11 @@ from ppo_trainer.stream_producer import StreamProducer, ToyCorridorConfig
 
 torch.set_num_threads(1)
 # Long episodes (no walls within reach, far goal) so that chunks start well past 2W.
-LONG = ToyCorridorConfig(half_width_m=1000.0, back_wall_m=-1000.0, goal_distance_m=1000.0, t_max=400)
+LONG = ToyCorridorConfig(half_width_m=1000.0, back_wall_m=-1000.0, goal_distance_m=1000.0, t_max=600)
+# Steps per env of each policy version; only the last version is fresh. One swap at step 150,
+# or three (at 140, 250 and 320: the last one's context spans two older versions).
+ONE_SWAP = (150, 180)
+THREE_SWAPS = (140, 110, 70, 100)
 
 
 def hand_batch():
@@ -66,34 +71,57 @@ def parity_model(c: PolicyConfig, seed: int) -> PolicyNet:
     return m
 
 
-def produce_across_a_swap(c: PolicyConfig, reset_memory: bool):
-    """Two streams: version 0 for 150 steps each, then version 1 mid-episode for 180 more;
-    only version 1 is fresh."""
+def produce_across_a_swap(c: PolicyConfig, reset_memory: bool, steps: Tuple[int, ...] = ONE_SWAP):
+    """Two streams of one long episode each: version v flies steps[v] steps per stream, the
+    next version takes over mid-episode; only the last version is fresh. Returns that version's
+    model, its segments and every chunk."""
     chunks = []
     prod = StreamProducer(parity_model(c, 0), 0, 7, 3, chunks.append, n_envs=2, seed=4,
                           env_config=LONG, reset_memory_on_swap=reset_memory)
-    prod.run(2 * 150)
-    m1 = parity_model(c, 1)
-    prod.set_policy(copy.deepcopy(m1), 1)
-    prod.run(2 * 180)
-    sb = SegmentBuilder(c.obs_dim, context_length(m1))
+    prod.run(2 * steps[0])
+    for v, n in enumerate(steps[1:], start=1):
+        model = parity_model(c, v)
+        prod.set_policy(copy.deepcopy(model), v)
+        prod.run(2 * n)
+    last = len(steps) - 1
+    sb = SegmentBuilder(c.obs_dim, context_length(model))
     for ch in chunks:
-        sb.add(ch, ch.policy_version == 1)
-    return m1, sb.take(1), chunks
+        sb.add(ch, ch.policy_version == last)
+    return model, sb.take(last), chunks
 
 
 @pytest.mark.parametrize("c", all_configs(), ids=lambda c: f"{c.variant}-{c.fusion}")
-@pytest.mark.parametrize("reset_memory", [False, True], ids=["context_rebuilt", "memory_reset"])
-def test_trainer_log_probs_of_chunks_match_the_streaming_producer(c, reset_memory):
-    m1, segments, chunks = produce_across_a_swap(c, reset_memory)
-    fresh = [ch for ch in chunks if ch.policy_version == 1]
-    assert min(ch.first_step for ch in fresh) >= 128  # every fresh chunk starts mid-episode
-    assert {ch.memory_start for ch in fresh} == {150 if reset_memory else 0}
+@pytest.mark.parametrize("reset_memory,steps", [(False, ONE_SWAP), (True, ONE_SWAP), (False, THREE_SWAPS)],
+                         ids=["context_rebuilt", "memory_reset", "context_rebuilt_swaps_to_320"])
+def test_trainer_log_probs_of_chunks_match_the_streaming_producer(c, reset_memory, steps):
+    m1, segments, chunks = produce_across_a_swap(c, reset_memory, steps)
+    last = len(steps) - 1
+    swap_step = sum(steps[:-1])
+    fresh = [ch for ch in chunks if ch.policy_version == last]
+    assert min(ch.first_step for ch in fresh) == swap_step  # every fresh chunk starts mid-episode
+    assert {ch.memory_start for ch in fresh} == {swap_step if reset_memory else 0}
     batch = build_batch(segments, m1, None, PPOConfig())
     assert int(batch.valid.sum()) == sum(ch.n for ch in fresh)
-    max_lp, max_v, gate, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=1)
+    if not reset_memory:  # pe rows of absolute episode steps, past 300 after three swaps
+        assert int(batch.steps[batch.valid].min()) == swap_step
+    max_lp, max_v, gate, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=last)
     assert max_lp < 1e-4 and max_v < 1e-4
     assert math.isnan(gate) == (not m1.config.has_gate)
+
+
+@pytest.mark.parametrize("variant", ["transformer", "dual"])
+def test_check_catches_a_producer_that_reset_its_memory_without_saying_so(variant):
+    """The check is sensitive to the attention memory: chunks of a producer that restarted its
+    memory at the swaps, relabelled as continuing it (memory_start 0), fail it. (Their stored
+    LSTM state is the reset one, so an LSTM alone replays them exactly either way.)"""
+    m1, _, chunks = produce_across_a_swap(PolicyConfig(variant=variant), True, THREE_SWAPS)
+    sb = SegmentBuilder(m1.config.obs_dim, context_length(m1))
+    for ch in chunks:
+        ch.memory_start = 0
+        sb.add(ch, ch.policy_version == 3)
+    batch = build_batch(sb.take(3), m1, None, PPOConfig())
+    max_lp, _, _, _ = PPOUpdater(m1, PPOConfig()).check(batch, version=3)
+    assert max_lp > 1e-2
 
 
 def test_check_reports_a_producer_log_prob_that_disagrees():

@@ -97,10 +97,8 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   const bool fresh = gate_.onAnnounce(info);
   if (fresh) {
     loaded_matches_gate_ = false;
-    if (policy_ != nullptr) {
-      // The old policy's steps go out now, signed and versioned as the old policy's.
-      if (settle()) memory_dirty_ = true;
-    }
+    // The old policy's steps go out now, signed and versioned as the old policy's.
+    if (policy_ != nullptr) settle();
   } else if (loaded_matches_gate_) {
     return AnnounceOutcome::kIgnored;
   }
@@ -124,12 +122,13 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
     }
     h_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
     c_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
-  } else {
-    // Episodes go on under the new weights with fresh memory; the next chunk of each says so.
+  } else if (!loaded->policy->continueFrom(*policy_)) {
+    // Episodes go on under the new weights with the memory carried over (LSTM state kept,
+    // attention rebuilt from each env's last observations), so their chunks keep memory_start;
+    // only a model whose memory layout differs starts afresh, and the next chunks say so.
     for (auto& w : writers_) w.resetMemory();
   }
   policy_ = std::move(loaded->policy);
-  memory_dirty_ = false;
   session_id_ = info.session_id;
   version_ = info.version;
   loaded_matches_gate_ = true;
@@ -203,17 +202,8 @@ void RolloutWorker::endEpisode(int i, lcmp::EndReason reason, float bootstrap_va
   }
 }
 
-void RolloutWorker::resetAllMemory() {
-  policy_->reset();
-  for (auto& w : writers_) w.resetMemory();
-}
-
 int RolloutWorker::tick() {
   if (!canStep()) return 0;
-  if (memory_dirty_) {
-    resetAllMemory();
-    memory_dirty_ = false;
-  }
   buildObservations();
   policyStep();
   for (int i = 0; i < num_envs_; ++i) {
@@ -267,32 +257,32 @@ int RolloutWorker::tick() {
   ++stats_.ticks;
   stats_.steps += steps;
   gate_.consume(steps);
-  if (gate_.remaining() <= 0 && settle()) memory_dirty_ = true;
+  if (gate_.remaining() <= 0) settle();
   return steps;
 }
 
-bool RolloutWorker::settle() {
+void RolloutWorker::settle() {
   bool truncation_waits = false;
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     truncation_waits |= writers_[static_cast<size_t>(i)].inEpisode() && last.truncated;
   }
   if (truncation_waits) {
+    // A value pass that leaves the memory as it is: the envs that go on step from it next.
     buildObservations();
-    policyStep();
+    policy_->evaluate(obs_[0].data(), out_.data());
   }
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     if (last.truncated) endEpisode(i, lcmp::EndReason::kTimeLimit, out_[static_cast<size_t>(i)].value);
     writers_[static_cast<size_t>(i)].flush();
   }
-  return truncation_waits;
 }
 
 void RolloutWorker::finish() {
   if (policy_ == nullptr) return;
   buildObservations();
-  policyStep();
+  policy_->evaluate(obs_[0].data(), out_.data());
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     const float v = out_[static_cast<size_t>(i)].value;

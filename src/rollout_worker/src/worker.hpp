@@ -14,11 +14,13 @@
 //   (a tick takes up to N steps, so the last one may pass it by < N). When it is used up every
 //   held step is emitted at once (bootstrap NaN where the next value is not known).
 // - Weight swap (a newer announce whose file verifies): the old policy first settles the
-//   episodes whose terminal observation still waits for its value, every writer flushes, then
-//   the new weights take over with fresh memory. Episodes in flight go on (ending them would
-//   make every episode shorter than quota/N steps and none could reach the goal); each
-//   continuing chunk says where the memory restarted (rollout_chunk.memory_start), so the
-//   trainer replays it exactly.
+//   episodes whose terminal observation still waits for its value (a value pass that leaves the
+//   memory as it is), every writer flushes, then the new weights take over the memory
+//   (PolicyBatch::continueFrom: LSTM state kept, attention rebuilt from each env's last
+//   n_layers*(W-1) observations). Episodes in flight go on (ending them would make every
+//   episode shorter than quota/N steps and none could reach the goal) and their memory spans
+//   the whole episode as in deployment; the chunk after the swap carries the LSTM state before
+//   its first step and keeps memory_start, so the trainer replays it exactly.
 //
 // Not thread-safe: one thread calls everything.
 #pragma once
@@ -113,9 +115,8 @@ class RolloutWorker {
   void endEpisode(int i, uav_nav_lcm::EndReason reason, float bootstrap_value);
   uav_nav_lcm::EndReason endReasonOf(const uav_sim::StepInfo& info) const;
   // Ends the episodes whose terminal observation waits (a value pass of the current policy if
-  // one of them was truncated), then flushes every writer. Returns whether the policy stepped.
-  bool settle();
-  void resetAllMemory();
+  // one of them was truncated, memory untouched), then flushes every writer.
+  void settle();
 
   WorkerParams params_;
   Sink sink_;
@@ -130,7 +131,6 @@ class RolloutWorker {
   int64_t session_id_ = 0;
   int32_t version_ = -1;
   bool loaded_matches_gate_ = false;
-  bool memory_dirty_ = false;  // a value pass advanced the memory without a sim step
 
   std::shared_ptr<uav_nav_lcm::SequenceCounter> sequence_;
   std::vector<uav_nav_lcm::ChunkWriter> writers_;  // created at the first adoption (lstm size)

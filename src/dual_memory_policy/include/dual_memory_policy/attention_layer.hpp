@@ -3,6 +3,8 @@
 // that stream's last W tokens, whose keys and values sit in per-stream, per-head ring buffers.
 // A past token's keys/values never change (they depend only on earlier layers at that token),
 // so this equals the full-sequence forward with the banded causal mask (docs/inference.md).
+// rebuildStream() refills one stream's ring from the layer's inputs at its last steps, for a
+// model that takes over a memory mid-episode (PolicyBatch::continueFrom).
 #pragma once
 
 #include <Eigen/Core>
@@ -28,6 +30,14 @@ struct EncoderLayerWeights {
   const float* norm2_bias = nullptr;       // (d)
 };
 
+// Scratch of rebuildStream(), shared by a model's layers; C columns = context steps.
+struct ContextScratch {
+  Eigen::MatrixXf qkv;   // (3d, C)
+  Eigen::MatrixXf attn;  // (d, C)
+  Eigen::MatrixXf proj;  // (d, C)
+  Eigen::MatrixXf ff;    // (ff, C)
+};
+
 class StreamingEncoderLayer {
  public:
   StreamingEncoderLayer() = default;
@@ -39,7 +49,25 @@ class StreamingEncoderLayer {
   // a reset, so these are exactly the tokens of its window).
   void forwardInPlace(Eigen::Ref<Eigen::MatrixXf> x, const int* slot, const int* count) noexcept;
 
+  // Full-sequence form over m consecutive steps of one stream, as torch computes a chunk's
+  // context (ppo.encode_context): x (d, m) holds the layer's inputs at positions
+  // [first, first + m), the last m before the stream's next step; nothing before `first` is
+  // attended to. The keys/values of the last min(m, W-1) positions go to their ring slots
+  // (position % W), and the layer's outputs at the last n_out positions replace those columns
+  // of x (the next layer's inputs). scratch needs m columns.
+  void rebuildStream(int stream, Eigen::Ref<Eigen::MatrixXf> x, int first, int n_out,
+                     ContextScratch& scratch) noexcept;
+
  private:
+  // Key and value of one token (a column of in_proj's output, rows [q; k; v]) into `slot`.
+  void storeKeyValue(Eigen::Index stream, int slot, const float* qkv) noexcept;
+  // attn (d) = softmax(q . keys / sqrt(hd)) values per head; keys at key_step floats apart.
+  void attendColumns(const float* q, const float* keys, Eigen::Index key_step, int n,
+                     float* attn) noexcept;
+  // x += attn projected; norm1; x += FFN(x); norm2 (the post-attention half of the layer).
+  void finish(Eigen::Ref<Eigen::MatrixXf> x, const Eigen::Ref<const Eigen::MatrixXf>& attn,
+              Eigen::Ref<Eigen::MatrixXf> proj, Eigen::Ref<Eigen::MatrixXf> ff) const noexcept;
+
   Linear in_proj_, out_proj_, linear1_, linear2_;
   LayerNorm norm1_, norm2_;
   int d_model_ = 0, head_dim_ = 0, n_heads_ = 0, window_ = 0;

@@ -1,7 +1,12 @@
 // Streaming, allocation-free inference of the policy family (docs/model.md). PolicyBatch steps N
 // independent memories at once (matrix-matrix products, the rollout worker's form); Policy is
-// the one-stream form the policy node uses. All buffers are sized at construction; step() and
-// reset() allocate nothing (test_policy_allocation.cpp proves it).
+// the one-stream form the policy node uses. All buffers are sized at construction; step(),
+// evaluate(), reset() and continueFrom() allocate nothing (test_policy_allocation.cpp proves it).
+//
+// Memory of a stream: the LSTM state (h, c), each Transformer layer's key/value ring, the
+// position (steps since the memory started) and, with a Transformer, the raw observations of
+// its last n_layers*(W-1) steps. Those let a model with other weights take the memory over
+// mid-episode (continueFrom, DESIGN 4.5 "Memory across weight swaps").
 //
 // The layer headers (linear.hpp, lstm_cell.hpp, ...) are the core's kernels, compiled with its
 // flags (CMakeLists.txt); other code uses them only through PolicyBatch / Policy.
@@ -52,6 +57,21 @@ class PolicyBatch {
   // out: num_streams outputs. A stream that has taken t_max steps since its reset starts a fresh
   // memory first (the memory horizon, DESIGN 4.5).
   void step(const float* obs, PolicyOutput* out) noexcept;
+  // The outputs step() would give, without advancing any stream's memory (a value pass, e.g.
+  // for a bootstrap value before a weight swap): the next step() on the same observation gives
+  // the same numbers. A stream at t_max restarts its memory here as step() would.
+  void evaluate(const float* obs, PolicyOutput* out) noexcept;
+
+  // Takes over the memory of `prev` (same number of streams, the model of another weight file)
+  // for every stream: the LSTM state is copied (the old weights' state, stale as in recurrent
+  // PPO), the position kept, and every layer's key/value ring rebuilt with these weights from
+  // the stream's last min(position, n_layers*(W-1)) raw observations, pe of their positions:
+  // exactly the keys/values a full-sequence forward of these weights over those observations
+  // gives, which is how the trainer rebuilds a chunk's context (ppo.encode_context). Costs
+  // that many encoder + layer evaluations per stream. Returns false, with every stream
+  // reset, if prev's memory cannot serve this model (no or another LSTM size, a shorter
+  // observation history); an MLP takes over any memory.
+  bool continueFrom(const PolicyBatch& prev) noexcept;
 
   // Steps taken since the stream's last reset: the position index (pe row) of its next step.
   int stepIndex(int stream) const { return step_index_[stream]; }
@@ -61,6 +81,11 @@ class PolicyBatch {
 
  private:
   void resetStream(int stream) noexcept;
+  // t_max restarts, then each stream's ring slot and window for the coming step.
+  void beginStep() noexcept;
+  // The network on obs (LSTM state and rings advance) into out; step_index_ unchanged.
+  void compute(const float* obs, PolicyOutput* out) noexcept;
+  void rebuildAttention(int stream, const PolicyBatch& prev) noexcept;
   const Eigen::MatrixXf& headInput() const noexcept;  // h, the buffer the heads read
 
   ModelConfig config_;
@@ -83,6 +108,15 @@ class PolicyBatch {
   Eigen::MatrixXf fused_;   // (d, N) h of the dual variant
   Eigen::MatrixXf head_out_;  // (act + 1, N)
   Eigen::VectorXf empty_;
+  Eigen::MatrixXf saved_h_, saved_c_;  // (H, N): the LSTM state across evaluate()
+
+  // Observation history for continueFrom: C = n_layers*(W-1) with a Transformer, else 0.
+  int context_len_ = 0;
+  Eigen::MatrixXf history_;  // (obs_dim, N*C): stream s, position p at column s*C + p % C (raw)
+  Eigen::MatrixXf ctx_x_;    // (obs_dim, C) rebuild scratch: normalised context observations
+  std::vector<Eigen::MatrixXf> ctx_enc_;  // (256, C), (128, C)
+  Eigen::MatrixXf ctx_trans_;             // (d, C) the layers' inputs
+  ContextScratch ctx_scratch_;
 };
 
 class Policy {
@@ -96,6 +130,7 @@ class Policy {
     return out;
   }
   PolicyOutput step(const std::array<float, kObsDim>& obs) noexcept { return step(obs.data()); }
+  bool continueFrom(const Policy& prev) noexcept { return batch_.continueFrom(prev.batch_); }
   int stepIndex() const { return batch_.stepIndex(0); }
   Eigen::Ref<const Eigen::VectorXf> lstmHidden() const { return batch_.lstmHidden(0); }
   Eigen::Ref<const Eigen::VectorXf> lstmCell() const { return batch_.lstmCell(0); }

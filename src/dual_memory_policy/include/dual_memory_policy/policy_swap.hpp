@@ -2,8 +2,14 @@
 //
 //   loading thread:  auto next = std::make_unique<Policy>(WeightFile::load(path));  // validated
 //                    swap.offer(std::move(next));   // frees whatever it gets back, never blocks
-//   stepping thread: swap.adoptPending();           // between two steps; O(1), no lock, no free
+//   stepping thread: swap.adoptPending();           // between two steps; no lock, no free
 //                    swap.current()->step(obs);
+//
+// The adopted model takes over the memory of the one it replaces (Model::continueFrom: the
+// LSTM state kept, the attention rings rebuilt from the last n_layers*(W-1) observations with
+// the new weights; fresh memory if the two cannot share one, see keptMemory()). That rebuild
+// is the only work of an adoption that grows with the model: about n_layers*(W-1) encoder and
+// layer evaluations per stream, allocation-free.
 //
 // The stepping thread never deletes a model (a destructor frees megabytes): the model it
 // retires goes back through an atomic slot and the loading thread frees it in its next offer()
@@ -19,7 +25,7 @@
 
 namespace dual_memory_policy {
 
-template <typename Model>  // Policy or PolicyBatch: needs reset()
+template <typename Model>  // Policy or PolicyBatch: needs bool continueFrom(const Model&)
 class ModelSwap {
  public:
   explicit ModelSwap(std::unique_ptr<Model> initial) : current_(initial.release()) {}
@@ -43,9 +49,10 @@ class ModelSwap {
   void collectRetired() { delete retired_.exchange(nullptr, std::memory_order_acq_rel); }
 
   // ---- stepping thread ----
-  // Adopts the pending model, if any, with fresh memory; returns whether it did. The old model
-  // is handed to the loading thread. If that thread has not yet collected the previous one,
-  // the old model is held here and the adoption waits for a later call.
+  // Adopts the pending model, if any, continuing the current model's memory; returns whether
+  // it did. The old model is handed to the loading thread. If that thread has not yet
+  // collected the previous one, the old model is held here and the adoption waits for a later
+  // call.
   bool adoptPending() noexcept {
     if (held_ != nullptr) {
       Model* expected = nullptr;
@@ -56,7 +63,7 @@ class ModelSwap {
     }
     Model* next = pending_.exchange(nullptr, std::memory_order_acq_rel);
     if (next == nullptr) return false;
-    next->reset();
+    kept_memory_ = next->continueFrom(*current_);
     Model* old = current_;
     current_ = next;
     ++adoptions_;
@@ -68,6 +75,8 @@ class ModelSwap {
   const Model* current() const noexcept { return current_; }
   // Models adopted since construction (stepping thread).
   uint64_t adoptions() const noexcept { return adoptions_; }
+  // Whether the last adoption continued the memory (false: it started fresh).
+  bool keptMemory() const noexcept { return kept_memory_; }
 
  private:
   Model* current_;                        // stepping thread only
@@ -75,6 +84,7 @@ class ModelSwap {
   std::atomic<Model*> pending_{nullptr};  // loading -> stepping
   std::atomic<Model*> retired_{nullptr};  // stepping -> loading
   uint64_t adoptions_ = 0;
+  bool kept_memory_ = false;
 };
 
 using PolicySwap = ModelSwap<Policy>;

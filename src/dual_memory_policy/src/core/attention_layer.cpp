@@ -95,22 +95,44 @@ StreamingEncoderLayer::StreamingEncoderLayer(const EncoderLayerWeights& w, int d
       ff_(ff_dim, num_streams),
       scores_(slots_) {}
 
+void StreamingEncoderLayer::storeKeyValue(Eigen::Index stream, int slot,
+                                          const float* qkv) noexcept {
+  const int d = d_model_, hd = head_dim_;
+  const size_t block = static_cast<size_t>(hd) * slots_;
+  for (int h = 0; h < n_heads_; ++h) {
+    float* kt = keys_t_.data() + (stream * n_heads_ + h) * block;
+    float* vs = values_.data() + (stream * n_heads_ + h) * block;
+    for (int i = 0; i < hd; ++i) kt[static_cast<size_t>(i) * slots_ + slot] = qkv[d + h * hd + i];
+    std::copy_n(qkv + 2 * d + h * hd, hd, vs + static_cast<size_t>(slot) * hd);
+  }
+}
+
+void StreamingEncoderLayer::finish(Eigen::Ref<Eigen::MatrixXf> x,
+                                   const Eigen::Ref<const Eigen::MatrixXf>& attn,
+                                   Eigen::Ref<Eigen::MatrixXf> proj,
+                                   Eigen::Ref<Eigen::MatrixXf> ff) const noexcept {
+  out_proj_.forward(attn, proj);  // (d, n)
+  x += proj;
+  norm1_.forwardInPlace(x);
+  linear1_.forward(x, ff);  // (ff, n)
+  ff = ff.cwiseMax(0.0f);
+  linear2_.forward(ff, proj);  // (d, n)
+  x += proj;
+  norm2_.forwardInPlace(x);
+}
+
 void StreamingEncoderLayer::forwardInPlace(Eigen::Ref<Eigen::MatrixXf> x, const int* slot,
                                            const int* count) noexcept {
-  const int d = d_model_, hd = head_dim_;
+  const int hd = head_dim_;
   const size_t block = static_cast<size_t>(hd) * slots_;
   in_proj_.forward(x, qkv_);  // (3d, N) = (3d, d) x (d, N)
   for (Eigen::Index s = 0; s < x.cols(); ++s) {
     const float* q = qkv_.col(s).data();
-    const float* k = q + d;
-    const float* v = q + 2 * d;
+    storeKeyValue(s, slot[s], q);
     const int n = count[s];
     for (int h = 0; h < n_heads_; ++h) {
-      float* kt = keys_t_.data() + (s * n_heads_ + h) * block;
-      float* vs = values_.data() + (s * n_heads_ + h) * block;
-      for (int i = 0; i < hd; ++i) kt[static_cast<size_t>(i) * slots_ + slot[s]] = k[h * hd + i];
-      std::copy_n(v + h * hd, hd, vs + static_cast<size_t>(slot[s]) * hd);
-
+      const float* kt = keys_t_.data() + (s * n_heads_ + h) * block;
+      const float* vs = values_.data() + (s * n_heads_ + h) * block;
       float* scores = scores_.data();
       queryScores(q + h * hd, kt, hd, slots_, scale_, scores);
       auto p = scores_.head(n).array();
@@ -119,14 +141,51 @@ void StreamingEncoderLayer::forwardInPlace(Eigen::Ref<Eigen::MatrixXf> x, const 
       weightedValues(scores, vs, hd, n, attn_.col(s).data() + h * hd);
     }
   }
-  out_proj_.forward(attn_, proj_);  // (d, N)
-  x += proj_;
-  norm1_.forwardInPlace(x);
-  linear1_.forward(x, ff_);  // (ff, N)
-  ff_ = ff_.cwiseMax(0.0f);
-  linear2_.forward(ff_, proj_);  // (d, N)
-  x += proj_;
-  norm2_.forwardInPlace(x);
+  finish(x, attn_, proj_, ff_);
+}
+
+void StreamingEncoderLayer::attendColumns(const float* q, const float* keys, Eigen::Index key_step,
+                                          int n, float* attn) noexcept {
+  const int d = d_model_, hd = head_dim_;
+  for (int h = 0; h < n_heads_; ++h) {
+    const float* qh = q + h * hd;
+    for (int j = 0; j < n; ++j) {
+      const float* k = keys + j * key_step + d + h * hd;
+      float dot = 0.0f;
+      for (int i = 0; i < hd; ++i) dot += qh[i] * scale_ * k[i];
+      scores_[j] = dot;
+    }
+    auto p = scores_.head(n).array();
+    p = (p - p.maxCoeff()).exp();
+    p /= p.sum();
+    float* out = attn + h * hd;
+    std::fill_n(out, hd, 0.0f);
+    for (int j = 0; j < n; ++j) {
+      const float* v = keys + j * key_step + 2 * d + h * hd;
+      for (int i = 0; i < hd; ++i) out[i] += scores_[j] * v[i];
+    }
+  }
+}
+
+void StreamingEncoderLayer::rebuildStream(int stream, Eigen::Ref<Eigen::MatrixXf> x, int first,
+                                          int n_out, ContextScratch& scratch) noexcept {
+  const int m = static_cast<int>(x.cols());
+  auto qkv = scratch.qkv.leftCols(m);
+  in_proj_.forward(x, qkv);  // (3d, m): [q; k; v] of every context step
+  for (int i = std::max(0, m - (window_ - 1)); i < m; ++i) {
+    storeKeyValue(stream, (first + i) % window_, qkv.col(i).data());
+  }
+  if (n_out <= 0) return;
+  // Query j sees the steps max(j - W + 1, 0) .. j of the context (the banded causal mask).
+  const Eigen::Index key_step = scratch.qkv.rows();
+  for (int c = 0; c < n_out; ++c) {
+    const int j = m - n_out + c;
+    const int lo = std::max(0, j - window_ + 1);
+    attendColumns(qkv.col(j).data(), qkv.col(lo).data(), key_step, j - lo + 1,
+                  scratch.attn.col(c).data());
+  }
+  finish(x.rightCols(n_out), scratch.attn.leftCols(n_out), scratch.proj.leftCols(n_out),
+         scratch.ff.leftCols(n_out));
 }
 
 }  // namespace dual_memory_policy

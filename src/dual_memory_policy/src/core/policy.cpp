@@ -37,6 +37,8 @@ PolicyBatch::PolicyBatch(const WeightFile& weights, int num_streams)
     lstm_ = LstmCell(weights.data("lstm.weight_ih_l0"), weights.data("lstm.weight_hh_l0"),
                      weights.data("lstm.bias_ih_l0"), weights.data("lstm.bias_hh_l0"), e1,
                      c.lstm_hidden, n);
+    saved_h_.resize(c.lstm_hidden, n);
+    saved_c_.resize(c.lstm_hidden, n);
   }
   if (c.hasTransformer()) {
     // pe is stored (t_max, d) row-major, i.e. exactly a column-major (d, t_max) matrix.
@@ -60,6 +62,16 @@ PolicyBatch::PolicyBatch(const WeightFile& weights, int num_streams)
       layers_.emplace_back(w, d, c.n_heads, c.ff_dim, c.window, c.layer_norm_eps, n);
     }
     trans_.resize(d, n);
+    context_len_ = c.n_layers * (c.window - 1);
+    const int cl = context_len_;
+    history_ = Eigen::MatrixXf::Zero(c.obs_dim, static_cast<Eigen::Index>(n) * cl);
+    ctx_x_.resize(c.obs_dim, cl);
+    for (int size : c.encoder_sizes) ctx_enc_.emplace_back(size, cl);
+    ctx_trans_.resize(d, cl);
+    ctx_scratch_.qkv.resize(3 * d, cl);
+    ctx_scratch_.attn.resize(d, cl);
+    ctx_scratch_.proj.resize(d, cl);
+    ctx_scratch_.ff.resize(c.ff_dim, cl);
   }
   if (c.variant == Variant::kDual) {
     proj_lstm_ = Linear(weights.data("proj_lstm.weight"), weights.data("proj_lstm.bias"), d,
@@ -130,14 +142,103 @@ Eigen::Ref<const Eigen::VectorXf> PolicyBatch::lstmCell(int stream) const {
   return lstm_.cell().col(stream);
 }
 
-void PolicyBatch::step(const float* obs, PolicyOutput* out) noexcept {
+void PolicyBatch::beginStep() noexcept {
   const ModelConfig& c = config_;
-  const int n = num_streams_;
-  for (int s = 0; s < n; ++s) {
+  for (int s = 0; s < num_streams_; ++s) {
     if (step_index_[s] >= c.t_max) resetStream(s);
     slot_[s] = step_index_[s] % c.window;
     count_[s] = std::min(step_index_[s] + 1, c.window);
   }
+}
+
+void PolicyBatch::step(const float* obs, PolicyOutput* out) noexcept {
+  beginStep();
+  compute(obs, out);
+  const int cl = context_len_;
+  for (int s = 0; s < num_streams_; ++s) {
+    if (cl > 0) {
+      history_.col(static_cast<Eigen::Index>(s) * cl + step_index_[s] % cl) =
+          Eigen::Map<const Eigen::VectorXf>(obs + static_cast<size_t>(s) * config_.obs_dim,
+                                            config_.obs_dim);
+    }
+    ++step_index_[s];
+  }
+}
+
+void PolicyBatch::evaluate(const float* obs, PolicyOutput* out) noexcept {
+  beginStep();
+  // The rings need no restoring: the token written at slot p % W is the one the next step at
+  // position p writes again before any query reads it, and no later query looks further back.
+  if (config_.hasLstm()) {
+    saved_h_ = lstm_.hidden();
+    saved_c_ = lstm_.cell();
+  }
+  compute(obs, out);
+  if (config_.hasLstm()) {
+    lstm_.hidden() = saved_h_;
+    lstm_.cell() = saved_c_;
+  }
+}
+
+bool PolicyBatch::continueFrom(const PolicyBatch& prev) noexcept {
+  if (&prev == this) return true;
+  const ModelConfig& c = config_;
+  const bool fits = prev.num_streams_ == num_streams_ &&
+                    (!c.hasLstm() || (prev.config_.hasLstm() &&
+                                      prev.config_.lstm_hidden == c.lstm_hidden)) &&
+                    prev.context_len_ >= context_len_ && prev.config_.obs_dim == c.obs_dim;
+  reset();
+  if (!fits) return false;
+  for (int s = 0; s < num_streams_; ++s) {
+    step_index_[s] = prev.step_index_[s];
+    if (c.hasLstm()) {
+      lstm_.hidden().col(s) = prev.lstm_.hidden().col(s);
+      lstm_.cell().col(s) = prev.lstm_.cell().col(s);
+    }
+    // At t_max the next step starts a fresh memory anyway (and pe has no row t_max).
+    if (context_len_ > 0 && step_index_[s] < c.t_max) rebuildAttention(s, prev);
+  }
+  return true;
+}
+
+void PolicyBatch::rebuildAttention(int stream, const PolicyBatch& prev) noexcept {
+  const ModelConfig& c = config_;
+  const int p = step_index_[stream];
+  const int k = std::min(p, context_len_);  // context steps: positions [p - k, p)
+  if (k == 0) return;
+  const int prev_len = prev.context_len_;
+  const Eigen::Index base = static_cast<Eigen::Index>(stream) * prev_len;
+  for (int j = 0; j < k; ++j) ctx_x_.col(j) = prev.history_.col(base + (p - k + j) % prev_len);
+
+  // The step's maths on k columns: normalise (369, k), encoder -> e (128, k), + pe
+  auto x = ctx_x_.leftCols(k);
+  x.array() = ((x.array().colwise() - obs_mean_.array()).colwise() / obs_std_.array())
+                  .max(-c.obs_clip)
+                  .min(c.obs_clip);
+  for (size_t i = 0; i < encoder_.size(); ++i) {
+    auto out = ctx_enc_[i].leftCols(k);
+    if (i == 0) {
+      encoder_[i].forward(x, out);
+    } else {
+      encoder_[i].forward(ctx_enc_[i - 1].leftCols(k), out);
+    }
+    out = out.cwiseMax(0.0f);
+  }
+  ctx_trans_.leftCols(k) = ctx_enc_.back().leftCols(k) + pe_.middleCols(p - k, k);
+
+  // Layer l needs outputs only where layer l + 1 needs inputs: its last (L-1-l)*(W-1) steps.
+  int m = k;
+  const int n_layers = static_cast<int>(layers_.size());
+  for (int l = 0; l < n_layers; ++l) {
+    const int n_out = std::min(m, (n_layers - 1 - l) * (c.window - 1));
+    layers_[l].rebuildStream(stream, ctx_trans_.middleCols(k - m, m), p - m, n_out, ctx_scratch_);
+    m = n_out;
+  }
+}
+
+void PolicyBatch::compute(const float* obs, PolicyOutput* out) noexcept {
+  const ModelConfig& c = config_;
+  const int n = num_streams_;
 
   // x = clamp((obs - mean) / std, -clip, clip): (369, N)
   const Eigen::Map<const Eigen::MatrixXf> raw(obs, c.obs_dim, n);
@@ -193,7 +294,6 @@ void PolicyBatch::step(const float* obs, PolicyOutput* out) noexcept {
     }
     o.value = head_out_(a, s);
     o.gate_mean = c.hasGate() ? gate_.col(s).mean() : std::numeric_limits<float>::quiet_NaN();
-    ++step_index_[s];
   }
 }
 

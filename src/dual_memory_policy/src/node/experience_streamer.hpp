@@ -80,7 +80,8 @@ class ExperienceStream {
 
   ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink);
 
-  // A model loaded for `announced` flies from now on, with fresh memory. Steps held for the
+  // A model loaded for `announced` flies from now on (with the memory it took over, or fresh
+  // memory: the next acted() step says which by its memory_reset). Steps held for the
   // previous version are emitted first (signed with its session). Throws std::invalid_argument
   // if lstm_dim differs from the first model's (the chunk layout is fixed per run).
   void onPolicyAdopted(const AnnouncedVersion& announced, int lstm_dim);

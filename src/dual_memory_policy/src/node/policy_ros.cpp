@@ -383,18 +383,24 @@ bool PolicyRos::goalInOdom(const Eigen::Vector3d& goal_map, Eigen::Vector3d* goa
 void PolicyRos::adoptPendingModel() {
   if (!swap_.adoptPending()) return;
   ++counters_.swaps;
-  ++counters_.memory_resets;
   const LoadedPolicy& model = *swap_.current();
   const ModelConfig& c = model.policy.config();
   active_version_ = c.policy_version;
   memory_rule_.setTMax(c.t_max);
-  memory_rule_.memoryReset();
+  // The new weights continue the episode's memory (LSTM state kept, attention rebuilt from the
+  // last observations), so a streamed chunk after the swap still says where the memory began;
+  // only a model whose memory layout differs starts afresh.
+  const bool kept = swap_.keptMemory();
+  if (!kept) {
+    ++counters_.memory_resets;
+    memory_rule_.memoryReset();
+  }
   const size_t lstm = c.hasLstm() ? static_cast<size_t>(c.lstm_hidden) : 0;
   record_.lstm_h_before.resize(lstm);
   record_.lstm_c_before.resize(lstm);
   if (stream_ && model.announced) stream_->onPolicyAdopted(*model.announced, static_cast<int>(lstm));
-  ROS_INFO("policy_node: now flying %s from %s (memory reset)", describe(model).c_str(),
-           model.path.c_str());
+  ROS_INFO("policy_node: now flying %s from %s (%s)", describe(model).c_str(), model.path.c_str(),
+           kept ? "memory carried over" : "memory reset: its memory layout differs");
 }
 
 void PolicyRos::resetMemory() {
@@ -695,7 +701,7 @@ bool PolicyRos::onReloadWeights(uav_nav_msgs::ReloadWeights::Request& req,
   try {
     std::unique_ptr<LoadedPolicy> next = loadPolicy(req.path);  // every check, replay included
     const uint64_t version = next->policy.config().policy_version;
-    res.message = "accepted " + describe(*next) + "; flying it from the next scan (memory reset)";
+    res.message = "accepted " + describe(*next) + "; flying it from the next scan (memory carried over if its layout matches)";
     swap_.offer(std::move(next));
     res.success = true;
     res.version = static_cast<uint32_t>(version);

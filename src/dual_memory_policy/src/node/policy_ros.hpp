@@ -50,6 +50,7 @@ struct LoadedPolicy {
   LoadedPolicy(const WeightFile& weights, std::string path)
       : policy(weights), path(std::move(path)), sha256_hex(weights.sha256Hex()) {}
   void reset() noexcept { policy.reset(); }
+  bool continueFrom(const LoadedPolicy& prev) noexcept { return policy.continueFrom(prev.policy); }
 
   Policy policy;
   std::string path;

@@ -60,7 +60,7 @@ TEST_P(ContinueTest, test_swaps_mid_episode_match_the_trainers_chunk_replay_with
   dmp::Policy* policies[2] = {&a, &b};
   ASSERT_EQ(in(0, 0), 1.0f);
   int active = 0, swaps = 0;
-  float max_diff = 0.0f, max_diff_after_300 = 0.0f;
+  float max_diff = 0.0f, max_diff_after_300 = 0.0f;  // rows from the swap at 330 on
   for (int r = 0; r < rows; ++r) {
     const int file = static_cast<int>(in(r, 1));
     if (file != active) {
@@ -90,9 +90,9 @@ TEST_P(ContinueTest, test_swaps_mid_episode_match_the_trainers_chunk_replay_with
       if (r >= 330) max_diff_after_300 = std::max(max_diff_after_300, d);
     }
   }
-  EXPECT_EQ(swaps, 2);
+  EXPECT_EQ(swaps, 3);
   RecordProperty("max_abs_diff", std::to_string(max_diff));
-  RecordProperty("max_abs_diff_after_swap_at_330", std::to_string(max_diff_after_300));
+  RecordProperty("max_abs_diff_from_step_330", std::to_string(max_diff_after_300));
 }
 
 // The same rows with the memory reset at each swap instead differ from the trainer's replay

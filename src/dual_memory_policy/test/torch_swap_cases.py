@@ -2,9 +2,10 @@
 
     torch_swap_cases.py A.uavw B.uavw OUT_PREFIX
 
-One episode of ROWS steps is flown by A for rows [0, 50), by B for [50, 330) and by A again
-for [330, ROWS): the first swap has less than n_layers*(W-1) = 126 observations behind it (the
-context reaches the episode start), the second more than 300. The expected outputs are what the
+One episode of ROWS steps is flown by A for rows [0, 50), B for [50, 330), A for [330, 360)
+and B for [360, ROWS): the first swap has less than n_layers*(W-1) = 126 observations behind
+it (the context reaches the episode start), the others more than 300, and the last one's
+context spans steps of both files. The expected outputs are what the
 trainer computes for a chunk that starts at a swap (ppo.build_batch and ppo.forward): the LSTM
 state before its first step, which is the previous weights' (stale), and the context of the
 episode's previous min(step, 126) observations encoded with the chunk's weights
@@ -30,7 +31,7 @@ from ppo_trainer.weights import load_policy
 torch.set_num_threads(1)
 
 ROWS = 420
-SWAPS = (50, 330)  # rows where the other file takes over
+SWAPS = (50, 330, 360)  # rows where the other file takes over
 
 
 def observations(rows: int, obs_dim: int, seed: int) -> np.ndarray:

@@ -70,9 +70,11 @@ std::map<int64_t, std::vector<uavnav::rollout_chunk>> byEpisode(const std::vecto
   return out;
 }
 
-// Replays an episode's chunks from a fresh one-stream policy, restarting its memory at each
-// chunk's memory_start, and returns the largest |log-prob| and |value| differences and the
-// largest |LSTM state before the chunk - recorded state|.
+// Replays an episode's chunks through one-stream policies, one per version: the memory restarts
+// at each chunk's memory_start, and where the version changes without that the new version's
+// policy takes the memory over (continueFrom, as the worker does at a swap). Returns the
+// largest |log-prob| and |value| differences and the largest |LSTM state before the chunk -
+// recorded state|.
 struct ReplayDiff {
   double log_prob = 0.0, value = 0.0, lstm = 0.0;
   int steps = 0;
@@ -86,12 +88,14 @@ ReplayDiff replay(const std::vector<uavnav::rollout_chunk>& chunks, const std::m
   int memory_start = -1;
   for (const auto& c : chunks) {
     dmp::Policy* p = policies.at(c.policy_version).get();
-    if (p != current || c.memory_start != memory_start) {
+    if (c.memory_start != memory_start) {
       EXPECT_EQ(c.memory_start, c.first_step) << "memory restarts only at a chunk boundary";
       p->reset();
-      current = p;
       memory_start = c.memory_start;
+    } else if (p != current) {
+      EXPECT_TRUE(p->continueFrom(*current));
     }
+    current = p;
     for (int k = 0; k < c.lstm_dim; ++k) {
       d.lstm = std::max(d.lstm, static_cast<double>(std::abs(p->lstmHidden()(k) - c.lstm_h[static_cast<size_t>(k)])));
       d.lstm = std::max(d.lstm, static_cast<double>(std::abs(p->lstmCell()(k) - c.lstm_c[static_cast<size_t>(k)])));
@@ -230,7 +234,7 @@ TEST(RolloutWorker, test_episode_ends_carry_reason_flags_and_bootstrap) {
   EXPECT_EQ(w.stats().goals + w.stats().crashes + w.stats().out_of_bounds + w.stats().time_limits, ended);
 }
 
-TEST(RolloutWorker, test_swap_continues_episodes_with_fresh_memory_under_the_new_version) {
+TEST(RolloutWorker, test_swap_continues_episodes_and_their_memory_under_the_new_version) {
   Recorder rec;
   RolloutWorker w(smallParams(2), rec.sink(), 11);
   ASSERT_EQ(w.onAnnounce(announce("dual", 0, 40)), AnnounceOutcome::kAdopted);
@@ -248,9 +252,13 @@ TEST(RolloutWorker, test_swap_continues_episodes_with_fresh_memory_under_the_new
     EXPECT_EQ(c.policy_version, 1);
     if (old_episodes.count(c.episode_id) != 0 && c.first_step > 0) {
       ++continued;
-      EXPECT_EQ(c.memory_start, 20) << "memory restarts at the swap (20 steps per env per version)";
-      if (c.first_step == c.memory_start) {
-        for (float h : c.lstm_h) EXPECT_EQ(h, 0.0f);
+      // 20 steps per env per version: the chunk after the swap starts at 20, its memory at 0,
+      // and it carries the LSTM state the old weights left (not a reset one).
+      EXPECT_EQ(c.memory_start, 0) << "no memory reset at the swap";
+      if (c.first_step == 20) {
+        float norm = 0.0f;
+        for (float h : c.lstm_h) norm += h * h;
+        EXPECT_GT(norm, 0.0f);
       }
     }
   }
@@ -259,7 +267,36 @@ TEST(RolloutWorker, test_swap_continues_episodes_with_fresh_memory_under_the_new
     const ReplayDiff d = replay(chunks, {{0, weights("dual", 0)}, {1, weights("dual", 1)}});
     EXPECT_LT(d.log_prob, 1e-4) << "episode " << id;
     EXPECT_LT(d.value, 1e-4) << "episode " << id;
+    EXPECT_LT(d.lstm, 1e-5) << "episode " << id;
   }
+}
+
+// Many swaps a few steps apart among crashing, truncated and continuing episodes: each swap's
+// context reaches back over several earlier versions, the value pass for a truncated episode's
+// bootstrap at a quota end leaves the memory of the envs that go on untouched, and every
+// episode replays exactly with its memory carried across the swaps.
+TEST(RolloutWorker, test_episodes_replay_exactly_across_many_swaps_and_value_passes) {
+  Recorder rec;
+  RolloutWorker w(smallParams(3, 30), rec.sink(), 11);
+  for (int v = 0; v < 24; ++v) {
+    // The two exported files alternate, one session each (the file's version is the checked one).
+    const int file_version = v % 2;
+    ASSERT_EQ(w.onAnnounce(announce("dual", file_version, 3 * 7 + v % 5, 7 + v)), AnnounceOutcome::kAdopted)
+        << "announce " << v;
+    while (w.canStep()) w.tick();
+  }
+  int crossing = 0;
+  for (const auto& [id, chunks] : byEpisode(rec.chunks)) {
+    for (size_t i = 1; i < chunks.size(); ++i) {
+      crossing += chunks[i].policy_version != chunks[i - 1].policy_version && chunks[i].memory_start == 0;
+    }
+    const ReplayDiff d = replay(chunks, {{0, weights("dual", 0)}, {1, weights("dual", 1)}});
+    EXPECT_LT(d.log_prob, 1e-4) << "episode " << id;
+    EXPECT_LT(d.value, 1e-4) << "episode " << id;
+    EXPECT_LT(d.lstm, 1e-5) << "episode " << id;
+  }
+  EXPECT_GE(crossing, 20);
+  EXPECT_GE(w.stats().time_limits, 3);
 }
 
 TEST(RolloutWorker, test_sequence_numbers_count_every_chunk_of_the_worker_once) {

@@ -64,8 +64,9 @@ class PolicyBatch {
 
   // Takes over the memory of `prev` (same number of streams, the model of another weight file)
   // for every stream: the LSTM state is copied (the old weights' state, stale as in recurrent
-  // PPO), the position kept, and every layer's key/value ring rebuilt with these weights from
-  // the stream's last min(position, n_layers*(W-1)) raw observations, pe of their positions:
+  // PPO), the position and the observation history kept, and every layer's key/value ring
+  // rebuilt with these weights from the stream's last min(position, n_layers*(W-1)) raw
+  // observations, pe of their positions:
   // exactly the keys/values a full-sequence forward of these weights over those observations
   // gives, which is how the trainer rebuilds a chunk's context (ppo.encode_context). Costs
   // that many encoder + layer evaluations per stream. Returns false, with every stream
@@ -85,7 +86,8 @@ class PolicyBatch {
   void beginStep() noexcept;
   // The network on obs (LSTM state and rings advance) into out; step_index_ unchanged.
   void compute(const float* obs, PolicyOutput* out) noexcept;
-  void rebuildAttention(int stream, const PolicyBatch& prev) noexcept;
+  // Every layer's ring of `stream` from its observation history (continueFrom).
+  void rebuildAttention(int stream) noexcept;
   const Eigen::MatrixXf& headInput() const noexcept;  // h, the buffer the heads read
 
   ModelConfig config_;

@@ -196,19 +196,27 @@ bool PolicyBatch::continueFrom(const PolicyBatch& prev) noexcept {
       lstm_.cell().col(s) = prev.lstm_.cell().col(s);
     }
     // At t_max the next step starts a fresh memory anyway (and pe has no row t_max).
-    if (context_len_ > 0 && step_index_[s] < c.t_max) rebuildAttention(s, prev);
+    if (context_len_ == 0 || step_index_[s] >= c.t_max) continue;
+    // The observations go on with the memory: the next swap may reach back before this one.
+    const int p = step_index_[s];
+    const Eigen::Index mine = static_cast<Eigen::Index>(s) * context_len_;
+    const Eigen::Index theirs = static_cast<Eigen::Index>(s) * prev.context_len_;
+    for (int pos = std::max(0, p - context_len_); pos < p; ++pos) {
+      history_.col(mine + pos % context_len_) = prev.history_.col(theirs + pos % prev.context_len_);
+    }
+    rebuildAttention(s);
   }
   return true;
 }
 
-void PolicyBatch::rebuildAttention(int stream, const PolicyBatch& prev) noexcept {
+void PolicyBatch::rebuildAttention(int stream) noexcept {
   const ModelConfig& c = config_;
   const int p = step_index_[stream];
-  const int k = std::min(p, context_len_);  // context steps: positions [p - k, p)
+  const int cl = context_len_;
+  const int k = std::min(p, cl);  // context steps: positions [p - k, p)
   if (k == 0) return;
-  const int prev_len = prev.context_len_;
-  const Eigen::Index base = static_cast<Eigen::Index>(stream) * prev_len;
-  for (int j = 0; j < k; ++j) ctx_x_.col(j) = prev.history_.col(base + (p - k + j) % prev_len);
+  const Eigen::Index base = static_cast<Eigen::Index>(stream) * cl;
+  for (int j = 0; j < k; ++j) ctx_x_.col(j) = history_.col(base + (p - k + j) % cl);
 
   // The step's maths on k columns: normalise (369, k), encoder -> e (128, k), + pe
   auto x = ctx_x_.leftCols(k);

@@ -146,24 +146,19 @@ void StreamingEncoderLayer::forwardInPlace(Eigen::Ref<Eigen::MatrixXf> x, const 
 
 void StreamingEncoderLayer::attendColumns(const float* q, const float* keys, Eigen::Index key_step,
                                           int n, float* attn) noexcept {
+  using Cols = Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>>;
   const int d = d_model_, hd = head_dim_;
   for (int h = 0; h < n_heads_; ++h) {
-    const float* qh = q + h * hd;
-    for (int j = 0; j < n; ++j) {
-      const float* k = keys + j * key_step + d + h * hd;
-      float dot = 0.0f;
-      for (int i = 0; i < hd; ++i) dot += qh[i] * scale_ * k[i];
-      scores_[j] = dot;
-    }
+    const Cols k(keys + d + h * hd, hd, n, Eigen::OuterStride<>(key_step));      // (hd, n)
+    const Cols v(keys + 2 * d + h * hd, hd, n, Eigen::OuterStride<>(key_step));  // (hd, n)
+    const Eigen::Map<const Eigen::VectorXf> qh(q + h * hd, hd);
+    for (int j = 0; j < n; ++j) scores_[j] = scale_ * qh.dot(k.col(j));
     auto p = scores_.head(n).array();
     p = (p - p.maxCoeff()).exp();
     p /= p.sum();
-    float* out = attn + h * hd;
-    std::fill_n(out, hd, 0.0f);
-    for (int j = 0; j < n; ++j) {
-      const float* v = keys + j * key_step + 2 * d + h * hd;
-      for (int i = 0; i < hd; ++i) out[i] += scores_[j] * v[i];
-    }
+    Eigen::Map<Eigen::VectorXf> out(attn + h * hd, hd);
+    out.setZero();
+    for (int j = 0; j < n; ++j) out += scores_[j] * v.col(j);
   }
 }
 

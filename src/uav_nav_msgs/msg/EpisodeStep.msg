@@ -18,4 +18,7 @@ bool reached_goal
 bool out_of_bounds
 bool terminated      # crashed, reached_goal or out_of_bounds: no bootstrap
 bool truncated       # T_max reached: bootstrap from this observation's value
+uint8 outcome        # why the episode ended at this step, 0 while it goes on: uav_sim::EpisodeOutcome
+                     # (1 success, 2 crashed_floor, 3 crashed_tilt, 4 crashed_press, 5 crashed_nonfinite,
+                     # 6 out_back, 7 out_front, 8 out_roof, 9 out_side, 10 timeout; docs/simulator.md)
 geometry_msgs/Point goal   # in map

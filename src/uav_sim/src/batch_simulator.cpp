@@ -2,39 +2,79 @@
 #include "uav_sim/batch_simulator.hpp"
 
 #include <stdexcept>
+#include <string>
 
 namespace uav_sim {
 
 struct BatchSimulator::Impl {
   std::vector<std::unique_ptr<Simulator>> envs;
+  // Endless episodes: the layouts cycled through and the seed base.
   std::vector<int> layouts;
   uint64_t base_seed = 0;
   std::vector<uint64_t> episode_index;  // per env: episodes started so far
+  // Fixed list: the episodes, the next one to hand out, each env's current one (-1: idle).
+  bool fixed = false;
+  std::vector<EpisodeSpec> list;
+  size_t next_in_list = 0;
+  std::vector<int> list_index;
+  std::vector<char> idle;
   std::vector<char> was_reset;
 
-  void startNext(int i) {
+  // Resets env i to its next episode; false (and idle) if a fixed list has none left.
+  bool startNext(int i) {
+    if (fixed) {
+      if (next_in_list >= list.size()) {
+        idle[i] = 1;
+        return false;
+      }
+      list_index[i] = static_cast<int>(next_in_list);
+      const EpisodeSpec& e = list[next_in_list++];
+      envs[i]->reset(e.layout_id, e.seed);
+      return true;
+    }
     const int n = static_cast<int>(envs.size());
     const uint64_t k = episode_index[i]++;
     const int layout = layouts[(static_cast<size_t>(i) + k) % layouts.size()];
     envs[i]->reset(layout, base_seed + static_cast<uint64_t>(i) + k * static_cast<uint64_t>(n));
+    return true;
+  }
+
+  void makeEnvs(const SimConfig& config, int num_envs) {
+    if (num_envs < 1) throw std::invalid_argument("BatchSimulator needs at least one environment");
+    const auto n = static_cast<size_t>(num_envs);
+    episode_index.assign(n, 0);
+    list_index.assign(n, -1);
+    idle.assign(n, 0);
+    was_reset.assign(n, 0);
+    for (int i = 0; i < num_envs; ++i) {
+      envs.push_back(std::make_unique<Simulator>(config));
+      was_reset[i] = startNext(i) ? 1 : 0;
+    }
   }
 };
 
 BatchSimulator::BatchSimulator(const SimConfig& config, int num_envs, std::vector<int> layouts, uint64_t base_seed)
     : impl_(std::make_unique<Impl>()) {
-  if (num_envs < 1) throw std::invalid_argument("BatchSimulator needs at least one environment");
   if (layouts.empty()) throw std::invalid_argument("BatchSimulator needs at least one layout id");
   for (int id : layouts) {
     if (!isValidLayout(id)) throw std::invalid_argument("BatchSimulator: invalid layout id " + std::to_string(id));
   }
   impl_->layouts = std::move(layouts);
   impl_->base_seed = base_seed;
-  impl_->episode_index.assign(static_cast<size_t>(num_envs), 0);
-  impl_->was_reset.assign(static_cast<size_t>(num_envs), 1);
-  for (int i = 0; i < num_envs; ++i) {
-    impl_->envs.push_back(std::make_unique<Simulator>(config));
-    impl_->startNext(i);
+  impl_->makeEnvs(config, num_envs);
+}
+
+BatchSimulator::BatchSimulator(const SimConfig& config, int num_envs, std::vector<EpisodeSpec> episodes)
+    : impl_(std::make_unique<Impl>()) {
+  if (episodes.empty()) throw std::invalid_argument("BatchSimulator needs at least one episode");
+  for (const EpisodeSpec& e : episodes) {
+    if (!isValidLayout(e.layout_id)) {
+      throw std::invalid_argument("BatchSimulator: invalid layout id " + std::to_string(e.layout_id));
+    }
   }
+  impl_->fixed = true;
+  impl_->list = std::move(episodes);
+  impl_->makeEnvs(config, num_envs);
 }
 
 BatchSimulator::~BatchSimulator() = default;
@@ -47,20 +87,29 @@ void BatchSimulator::step(const Actions& setpoints) {
                                 std::to_string(setpoints.rows()));
   }
   for (int i = 0; i < size(); ++i) {
+    impl_->was_reset[i] = 0;
+    if (impl_->idle[i]) continue;
     Simulator& sim = *impl_->envs[i];
     if (sim.lastStep().done()) {
-      impl_->startNext(i);
-      impl_->was_reset[i] = 1;
+      impl_->was_reset[i] = impl_->startNext(i) ? 1 : 0;
       continue;
     }
     sim.setSetpoint(Setpoint{setpoints(i, 0), setpoints(i, 1), setpoints(i, 2), setpoints(i, 3)});
     sim.step();
-    impl_->was_reset[i] = 0;
   }
 }
 
 Simulator& BatchSimulator::env(int i) { return *impl_->envs.at(static_cast<size_t>(i)); }
 const Simulator& BatchSimulator::env(int i) const { return *impl_->envs.at(static_cast<size_t>(i)); }
 bool BatchSimulator::wasReset(int i) const { return impl_->was_reset.at(static_cast<size_t>(i)) != 0; }
+bool BatchSimulator::idle(int i) const { return impl_->idle.at(static_cast<size_t>(i)) != 0; }
+int BatchSimulator::episodeIndex(int i) const { return impl_->list_index.at(static_cast<size_t>(i)); }
+
+bool BatchSimulator::allIdle() const {
+  for (const char x : impl_->idle) {
+    if (!x) return false;
+  }
+  return true;
+}
 
 }  // namespace uav_sim

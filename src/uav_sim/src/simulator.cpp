@@ -112,13 +112,28 @@ struct Simulator::Impl {
     return t;
   }
 
+  // The terminal cause after one substep, in this order: floor, tilt, leaving the corridor
+  // (back, front, roof, side), goal; kNone if the episode goes on.
+  EpisodeOutcome terminalCause(const ContactSummary& contact, const ControlInput& kin, double cos_crash_tilt) const {
+    const WorldParams& wp = config.world;
+    const Eigen::Vector3d& p = kin.position_m;
+    if (contact.floor) return EpisodeOutcome::kCrashedFloor;
+    if (kin.rotation(2, 2) < cos_crash_tilt) return EpisodeOutcome::kCrashedTilt;
+    if (p.x() < 0.0) return EpisodeOutcome::kOutBack;
+    if (p.x() > wp.length_m) return EpisodeOutcome::kOutFront;
+    if (p.z() > wp.height_m) return EpisodeOutcome::kOutRoof;
+    // The side walls stop the vehicle; only a tunnelling through one gets here.
+    if (std::abs(p.y()) > 0.5 * wp.width_m) return EpisodeOutcome::kOutSide;
+    if ((p - episode.goal_m).norm() <= config.reward.goal_radius_m) return EpisodeOutcome::kReachedGoal;
+    return EpisodeOutcome::kNone;
+  }
+
   const StepInfo& step() {
     if (last.done()) throw std::logic_error("Simulator::step() after the episode ended: call reset()");
     ensureOdeInitialised();
     const RewardParams& rp = config.reward;
-    const WorldParams& wp = config.world;
-    bool any_contact = false;
-    bool crashed = false, out = false, goal = false;
+    bool any_contact = false;  // obstacles and walls; the floor is a crash, not a contact
+    EpisodeOutcome outcome = EpisodeOutcome::kNone;  // the first terminal cause wins
     const double cos_crash_tilt = std::cos(rp.crash_tilt_rad);
     ControlInput kin = quad->kinematics();
     bool finite = true;
@@ -133,31 +148,25 @@ struct Simulator::Impl {
       ode_seed = dRandGetSeed();
       world->advanceMovers(dt_s);
       ++substep_count;
-      any_contact = any_contact || contact.any;
+      any_contact = any_contact || contact.obstacle;
 
       kin = quad->kinematics();
       if (!(kin.position_m.allFinite() && kin.velocity_world_mps.allFinite() && kin.rotation.allFinite() &&
             kin.angular_velocity_body_radps.allFinite())) {
-        crashed = true;  // never expected with soft contacts; ends the episode defined-ly
+        // Never expected with soft contacts; ends the episode defined-ly.
+        if (outcome == EpisodeOutcome::kNone) outcome = EpisodeOutcome::kCrashedNonFinite;
         finite = false;
         break;
       }
-      if (crashed || out || goal) continue;  // the first terminal cause wins
-      const Eigen::Vector3d& p = kin.position_m;
-      if (contact.floor || kin.rotation(2, 2) < cos_crash_tilt) {
-        crashed = true;
-      } else if (p.x() < 0.0 || p.x() > wp.length_m || p.z() > wp.height_m || std::abs(p.y()) > 0.5 * wp.width_m) {
-        out = true;
-      } else if ((p - episode.goal_m).norm() <= rp.goal_radius_m) {
-        goal = true;
-      }
+      if (outcome != EpisodeOutcome::kNone) continue;
+      outcome = terminalCause(contact, kin, cos_crash_tilt);
     }
     // A press is one collision event lasting crash_contact_s: counted in whole control steps, so
     // the soft contact's substep jitter neither resets nor shortens it.
     contact_steps_in_row = any_contact ? contact_steps_in_row + 1 : 0;
-    if (!(crashed || out || goal) &&
+    if (outcome == EpisodeOutcome::kNone &&
         contact_steps_in_row * substeps * dt_s >= rp.crash_contact_s - 0.5 * dt_s) {
-      crashed = true;
+      outcome = EpisodeOutcome::kCrashedPress;
     }
     if (finite) takeScan();
 
@@ -165,11 +174,13 @@ struct Simulator::Impl {
     info.step = last.step + 1;
     info.in_contact = any_contact;
     info.collided = any_contact && !prev_step_contact;
-    info.crashed = crashed;
-    info.out_of_bounds = out;
-    info.reached_goal = goal;
-    info.terminated = crashed || out || goal;
+    info.crashed = isCrash(outcome);
+    info.out_of_bounds = isOutOfBounds(outcome);
+    info.reached_goal = outcome == EpisodeOutcome::kReachedGoal;
+    info.terminated = outcome != EpisodeOutcome::kNone;
     info.truncated = !info.terminated && info.step >= rp.t_max_steps;
+    if (info.truncated) outcome = EpisodeOutcome::kTimeout;
+    info.outcome = outcome;
     prev_step_contact = any_contact;
 
     const Eigen::Matrix3d& r = kin.rotation;
@@ -181,8 +192,8 @@ struct Simulator::Impl {
     ri.velocity_world_mps = kin.velocity_world_mps;
     ri.prev_velocity_world_mps = prev_velocity_mps;
     ri.collided = info.collided;
-    ri.reached_goal = goal;
-    ri.crashed_or_out = crashed || out;
+    ri.reached_goal = info.reached_goal;
+    ri.crashed_or_out = info.crashed || info.out_of_bounds;
     ri.terminated = info.terminated;
     info.reward = computeReward(rp, ri);
     prev_goal_distance_m = ri.goal_distance_m;

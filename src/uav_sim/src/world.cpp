@@ -90,8 +90,11 @@ void World::nearCallback(void* data, dGeomID o1, dGeomID o2) {
   // g1 = vehicle: each normal points from `other` towards the vehicle.
   const int n = dCollide(vehicle, other, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
   if (n <= 0) return;
-  self->collide_summary_.any = true;
-  if (other == self->floor_) self->collide_summary_.floor = true;
+  if (other == self->floor_) {
+    self->collide_summary_.floor = true;
+  } else {
+    self->collide_summary_.obstacle = true;
+  }
   const intptr_t mover = reinterpret_cast<intptr_t>(dGeomGetData(other));
   const Eigen::Vector3d v_other =
       mover > 0 ? Eigen::Vector3d(0.0, self->movers_[static_cast<size_t>(mover - 1)].vy_mps, 0.0)

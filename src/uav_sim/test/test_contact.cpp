@@ -1,5 +1,6 @@
 // Contacts: detection against walls (none in free flight), collision events, crash by a 0.5 s
-// press, by the floor, and a head-on impact that leaves the state finite.
+// press, by the floor (a crash, not a collision event), by tilt, and a head-on impact that
+// leaves the state finite.
 #include "test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -75,6 +76,7 @@ TEST(Contact, PressingAgainstAWallForHalfASecondCrashes) {
   }
   ASSERT_TRUE(last.terminated);
   EXPECT_TRUE(last.crashed);
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kCrashedPress);
   EXPECT_FALSE(last.reached_goal);
   EXPECT_EQ(events, 1);
   EXPECT_EQ(contact_steps, 10);  // 0.5 s of contact = 10 control steps in a row
@@ -82,17 +84,46 @@ TEST(Contact, PressingAgainstAWallForHalfASecondCrashes) {
   EXPECT_THROW(sim.step(), std::logic_error);
 }
 
-TEST(Contact, TouchingTheFloorIsACrash) {
+TEST(Contact, TouchingTheFloorIsACrashChargedOnceAndNoCollisionEvent) {
   Simulator sim(SimConfig{});
   sim.reset(emptyCorridor(), 35);
   StepInfo last;
+  int events = 0, contact_steps = 0;
+  double collision_sum = 0.0, goal_sum = 0.0;
   for (int k = 0; k < 100 && !last.done(); ++k) {
     sim.setSetpoint(Setpoint{0.0, 0.0, -1.0, 0.0});
     last = sim.step();
+    events += last.collided;
+    contact_steps += last.in_contact;
+    collision_sum += last.reward.collision;
+    goal_sum += last.reward.goal;
   }
   EXPECT_TRUE(last.crashed);
-  EXPECT_TRUE(last.collided);
+  EXPECT_TRUE(last.terminated);
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kCrashedFloor);
+  EXPECT_STREQ(outcomeName(last.outcome), "crashed_floor");
+  // DESIGN 4.4 v3: -200 once (the crash), not -200 collision + -200 crash as in v1.
+  EXPECT_EQ(events, 0);
+  EXPECT_EQ(contact_steps, 0);
+  EXPECT_EQ(collision_sum, 0.0);
+  EXPECT_EQ(goal_sum, sim.config().reward.crash_penalty);
+  EXPECT_EQ(last.reward.collision, 0.0);
+  EXPECT_EQ(last.reward.goal, -200.0);
   EXPECT_LT(sim.state().position_m.z(), 0.35);
+}
+
+TEST(Contact, TiltingOverSixtyDegreesIsATiltCrash) {
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(Eigen::Vector3d(10.0, 0.0, 2.5)), 37);
+  VehicleState s = sim.state();
+  s.orientation = rpy(65.0 * M_PI / 180.0, 0.0, 0.0);
+  sim.placeVehicle(s);
+  sim.setSetpoint(Setpoint{});
+  const StepInfo& info = sim.step();
+  EXPECT_TRUE(info.crashed);
+  EXPECT_EQ(info.outcome, EpisodeOutcome::kCrashedTilt);
+  EXPECT_FALSE(info.collided);
+  EXPECT_EQ(info.reward.goal, sim.config().reward.crash_penalty);
 }
 
 TEST(Contact, HeadOnImpactAtFullSpeedKeepsTheStateFiniteAndOutsideTheObstacle) {

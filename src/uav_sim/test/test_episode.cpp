@@ -37,6 +37,7 @@ TEST(Episode, LeavingThroughTheStartEndIsOutOfBounds) {
     last = sim.step();
   }
   EXPECT_TRUE(last.out_of_bounds);
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kOutBack);
   EXPECT_TRUE(last.terminated);
   EXPECT_FALSE(last.crashed);
   EXPECT_FALSE(last.truncated);
@@ -53,8 +54,54 @@ TEST(Episode, ClimbingAboveTheRoofIsOutOfBounds) {
     last = sim.step();
   }
   EXPECT_TRUE(last.out_of_bounds);
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kOutRoof);
   EXPECT_GT(sim.state().position_m.z(), 5.0);
   EXPECT_LT(sim.state().position_m.z(), 5.1);
+  EXPECT_EQ(last.reward.goal, sim.config().reward.crash_penalty);
+  EXPECT_EQ(last.reward.collision, 0.0);
+}
+
+TEST(Episode, LeavingThroughTheFarEndIsOutFront) {
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(28.0, 0.0, 1.5));
+  ep.goal_m = Eigen::Vector3d(15.0, 0.0, 1.5);  // behind: the vehicle flies away from it
+  Simulator sim(SimConfig{});
+  sim.reset(ep, 46);
+  StepInfo last;
+  for (int k = 0; k < 100 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+  }
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kOutFront);
+  EXPECT_TRUE(last.out_of_bounds && last.terminated && !last.crashed);
+  EXPECT_GT(sim.state().position_m.x(), 30.0);
+}
+
+TEST(Episode, BeingOutsideTheSideWallsIsOutSide) {
+  // Only tunnelling through a wall gets there; placed outside the wall, clear of it.
+  Simulator sim(SimConfig{});
+  sim.reset(emptyCorridor(), 47);
+  VehicleState s = sim.state();
+  s.position_m = Eigen::Vector3d(10.0, 2.8, 1.5);
+  sim.placeVehicle(s);
+  sim.setSetpoint(Setpoint{});
+  const StepInfo& info = sim.step();
+  EXPECT_EQ(info.outcome, EpisodeOutcome::kOutSide);
+  EXPECT_TRUE(info.out_of_bounds);
+  EXPECT_FALSE(info.in_contact);
+  EXPECT_STREQ(outcomeName(info.outcome), "out_side");
+}
+
+TEST(Episode, OutcomeNamesAndFamilies) {
+  EXPECT_STREQ(outcomeName(EpisodeOutcome::kReachedGoal), "success");
+  EXPECT_STREQ(outcomeName(EpisodeOutcome::kTimeout), "timeout");
+  EXPECT_STREQ(outcomeName(static_cast<EpisodeOutcome>(kNumEpisodeOutcomes)), "invalid");
+  int crashes = 0, outs = 0;
+  for (int i = 0; i < kNumEpisodeOutcomes; ++i) {
+    crashes += isCrash(static_cast<EpisodeOutcome>(i));
+    outs += isOutOfBounds(static_cast<EpisodeOutcome>(i));
+  }
+  EXPECT_EQ(crashes, 4);
+  EXPECT_EQ(outs, 4);
 }
 
 TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
@@ -70,6 +117,7 @@ TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
     last = sim.step();
   }
   ASSERT_TRUE(last.reached_goal);
+  EXPECT_EQ(last.outcome, EpisodeOutcome::kReachedGoal);
   EXPECT_TRUE(last.terminated);
   EXPECT_FALSE(last.crashed || last.out_of_bounds || last.truncated);
   EXPECT_EQ(last.reward.goal, sim.config().reward.goal_reward);
@@ -118,12 +166,14 @@ TEST(Episode, TruncatesAtTmaxWithoutTerminating) {
     const StepInfo& info = sim.step();
     ASSERT_FALSE(info.done()) << "step " << k;
     ASSERT_EQ(info.step, static_cast<uint32_t>(k));
+    ASSERT_EQ(info.outcome, EpisodeOutcome::kNone);
   }
   sim.setSetpoint(Setpoint{});
   const StepInfo& info = sim.step();
   EXPECT_EQ(info.step, 25u);
   EXPECT_TRUE(info.truncated);
   EXPECT_FALSE(info.terminated);
+  EXPECT_EQ(info.outcome, EpisodeOutcome::kTimeout);
   EXPECT_THROW(sim.step(), std::logic_error);
 }
 
@@ -248,6 +298,47 @@ TEST(Batch, EachEnvironmentMatchesAStandaloneSimulatorBitForBit) {
     ASSERT_TRUE(sameBits(solo.state(), batch.env(1).state())) << "step " << k;
     ASSERT_TRUE(sameScan(solo.scan(), batch.env(1).scan())) << "step " << k;
   }
+}
+
+TEST(Batch, AFixedListFliesEachEpisodeOnceThenTheEnvsGoIdle) {
+  SimConfig config;
+  config.reward.t_max_steps = 4;
+  const std::vector<EpisodeSpec> list = {{0, 10}, {7, 11}, {101, 12}, {2, 13}, {0, 14}};
+  const int n = 2;
+  BatchSimulator batch(config, n, list);
+  std::vector<int> flown;  // list indices in the order episodes started
+  for (int i = 0; i < n; ++i) {
+    EXPECT_TRUE(batch.wasReset(i));
+    flown.push_back(batch.episodeIndex(i));
+  }
+  BatchSimulator::Actions actions = BatchSimulator::Actions::Zero(n, 4);
+  int ticks = 0;
+  for (; !batch.allIdle() && ticks < 100; ++ticks) {
+    batch.step(actions);
+    for (int i = 0; i < n; ++i) {
+      if (!batch.wasReset(i)) continue;
+      const int j = batch.episodeIndex(i);
+      flown.push_back(j);
+      EXPECT_EQ(batch.env(i).episode().layout_id, list[static_cast<size_t>(j)].layout_id);
+      EXPECT_EQ(batch.env(i).episode().seed, list[static_cast<size_t>(j)].seed);
+    }
+  }
+  EXPECT_EQ(flown, (std::vector<int>{0, 1, 2, 3, 4}));
+  // 3 episodes on env 0 (0, 2, 4), 2 on env 1: 3 x (4 steps + 1 reset tick) ends it.
+  EXPECT_EQ(ticks, 15);
+  EXPECT_TRUE(batch.idle(1));
+  EXPECT_EQ(batch.env(0).episode().seed, 14u);
+  EXPECT_TRUE(batch.env(0).lastStep().truncated);  // the last terminal observation stays
+}
+
+TEST(Batch, MoreEnvsThanListedEpisodesLeavesTheRestIdleFromTheStart) {
+  BatchSimulator batch(SimConfig{}, 3, std::vector<EpisodeSpec>{{1, 5}});
+  EXPECT_FALSE(batch.idle(0));
+  EXPECT_TRUE(batch.idle(1) && batch.idle(2));
+  EXPECT_FALSE(batch.wasReset(1));
+  EXPECT_EQ(batch.episodeIndex(1), -1);
+  EXPECT_THROW(BatchSimulator(SimConfig{}, 2, std::vector<EpisodeSpec>{}), std::invalid_argument);
+  EXPECT_THROW(BatchSimulator(SimConfig{}, 2, std::vector<EpisodeSpec>{{12, 1}}), std::invalid_argument);
 }
 
 TEST(Batch, RejectsAWrongNumberOfActionRows) {

@@ -84,7 +84,7 @@ struct RewardParams {
   double goal_reward = 1000.0;
   double goal_radius_m = 0.3;
   double collision_penalty = -200.0;   // per contact event
-  double crash_penalty = -200.0;       // crash or out of bounds (in addition to any event)
+  double crash_penalty = -200.0;       // crash or out of bounds, once (the floor is no contact event)
   double stability_coeff = 1.0;        // lambda_s * (roll^2 + pitch^2)
   double smoothness_coeff = 0.1;       // lambda_v * |v_t - v_{t-1}|
   double progress_coeff = 10.0;        // k

@@ -16,8 +16,10 @@ namespace uav_sim {
 // Process-wide ODE set-up (dInitODE2 once, per-thread collision data); idempotent.
 void ensureOdeInitialised();
 
+// What the vehicle touched in one collide(). The floor is kept apart: touching it is a crash,
+// not a collision event (DESIGN 4.4 v3).
 struct ContactSummary {
-  bool any = false;
+  bool obstacle = false;  // a static or moving obstacle or a side wall
   bool floor = false;
 };
 

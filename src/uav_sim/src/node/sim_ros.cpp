@@ -270,6 +270,7 @@ void SimRos::fillMessages(Vehicle& v, const ros::Time& stamp) {
   e.out_of_bounds = info.out_of_bounds;
   e.terminated = info.terminated;
   e.truncated = info.truncated;
+  e.outcome = static_cast<uint8_t>(info.outcome);
   toMsg(episode.goal_m, e.goal);
 }
 

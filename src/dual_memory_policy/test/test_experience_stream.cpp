@@ -18,6 +18,8 @@ namespace node {
 namespace {
 
 constexpr int kLstm = 128;
+// uav_sim::EpisodeOutcome codes as EpisodeStep.outcome carries them.
+constexpr uint8_t kSuccess = 1, kCrashedPress = 4, kOutRoof = 8, kTimeout = 10;
 
 struct Sent {
   uavnav::rollout_chunk chunk;
@@ -79,6 +81,8 @@ TEST(ExperienceStream, test_step_is_joined_with_the_outcome_of_the_next_observat
   StepOutcome end = h.outcome(5);
   end.terminated = true;
   end.reached_goal = true;
+  end.outcome = kSuccess;
+  end.position_m = {28.25f, -0.5f, 1.75f};
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
   ASSERT_EQ(h.sent.size(), 1u);
   const uavnav::rollout_chunk& c = h.sent[0].chunk;
@@ -100,6 +104,10 @@ TEST(ExperienceStream, test_step_is_joined_with_the_outcome_of_the_next_observat
     EXPECT_EQ(c.terminated[s] != 0, i == 4);
   }
   EXPECT_EQ(c.end_reason, static_cast<int8_t>(uav_nav_lcm::EndReason::kReachedGoal));
+  EXPECT_EQ(c.end_outcome, kSuccess);
+  EXPECT_EQ(c.end_position[0], 28.25f);
+  EXPECT_EQ(c.end_position[1], -0.5f);
+  EXPECT_EQ(c.end_position[2], 1.75f);
   EXPECT_EQ(c.bootstrap_value, 0.0f);
   EXPECT_EQ(h.stream.counters().steps, 5u);
   EXPECT_EQ(h.stream.counters().episodes, 1u);
@@ -113,10 +121,12 @@ TEST(ExperienceStream, test_crash_and_out_of_bounds_end_with_their_reasons) {
     StepOutcome end = h.outcome(3);
     end.terminated = true;
     end.out_of_bounds = out;
+    end.outcome = out ? kOutRoof : kCrashedPress;
     EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
     ASSERT_EQ(h.sent.size(), 1u);
     EXPECT_EQ(h.sent[0].chunk.end_reason,
               static_cast<int8_t>(out ? uav_nav_lcm::EndReason::kOutOfBounds : uav_nav_lcm::EndReason::kCrashed));
+    EXPECT_EQ(h.sent[0].chunk.end_outcome, out ? kOutRoof : kCrashedPress);
   }
 }
 
@@ -126,6 +136,8 @@ TEST(ExperienceStream, test_truncated_episode_bootstraps_from_the_terminal_obser
   h.run(0, 4, 0);
   StepOutcome end = h.outcome(4);
   end.truncated = true;
+  end.outcome = kTimeout;
+  end.position_m = {7.0f, 0.5f, 1.5f};
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kAwaitsBootstrap);
   EXPECT_TRUE(h.sent.empty());
   h.stream.terminalValue(-7.25f);
@@ -135,6 +147,19 @@ TEST(ExperienceStream, test_truncated_episode_bootstraps_from_the_terminal_obser
   EXPECT_EQ(c.end_reason, static_cast<int8_t>(uav_nav_lcm::EndReason::kTimeLimit));
   EXPECT_EQ(c.truncated[3], 1);
   EXPECT_FLOAT_EQ(c.bootstrap_value, -7.25f);
+  EXPECT_EQ(c.end_outcome, kTimeout);
+  EXPECT_EQ(c.end_position[0], 7.0f);
+}
+
+TEST(ExperienceStream, test_an_ending_step_without_its_outcome_code_abandons_the_episode) {
+  Harness h;
+  h.stream.onPolicyAdopted({1, 0, 100}, kLstm);
+  h.run(0, 3, 0);
+  StepOutcome end = h.outcome(3);
+  end.terminated = true;  // outcome left 0: not the simulator's EpisodeStep
+  EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kBroken);
+  EXPECT_EQ(h.stream.counters().breaks, 1u);
+  EXPECT_EQ(h.stream.counters().episodes, 0u);
 }
 
 TEST(ExperienceStream, test_full_chunk_waits_for_the_next_steps_value_as_bootstrap) {
@@ -204,6 +229,7 @@ TEST(ExperienceStream, test_new_version_mid_episode_continues_it_with_memory_sta
   h.stream.acted(h.record(4, 3, false));
   StepOutcome end = h.outcome(5);
   end.terminated = true;
+  end.outcome = kCrashedPress;
   h.stream.observe(&end);
   ASSERT_EQ(h.sent.size(), 2u);
   EXPECT_EQ(h.sent[0].session_id, 5);
@@ -240,6 +266,7 @@ TEST(ExperienceStream, test_missing_outcome_abandons_the_episode_and_restarts_wi
   EXPECT_EQ(h.stream.quotaRemaining(), quota - 1);
   StepOutcome end = h.outcome(5);
   end.terminated = true;
+  end.outcome = kCrashedPress;
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
   ASSERT_EQ(h.sent.size(), 2u);
   EXPECT_NE(h.sent[1].chunk.episode_id, h.sent[0].chunk.episode_id);

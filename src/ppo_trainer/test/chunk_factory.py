@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -14,9 +14,14 @@ from ppo_trainer.lcm_codec import Chunk
 def make_chunk(first_step: int = 0, n: int = 32, producer_id: int = 1, run_id: int = 1, episode_id: int = 0,
                sequence: int = 0, version: int = 0, obs_dim: int = 369, end_reason: int = codec.END_NONE,
                bootstrap: float = math.nan, memory_start: int = 0, lstm_dim: int = 128,
-               reward: float = 1.0, seed: Optional[int] = None) -> Chunk:
+               reward: float = 1.0, seed: Optional[int] = None, end_outcome: Optional[int] = None,
+               end_position: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Chunk:
     """Observation row t holds the episode step index in column 0 (and noise elsewhere), so a
-    test can tell which steps ended up where."""
+    test can tell which steps ended up where. end_outcome defaults to the first outcome of the
+    end reason (success, crashed_floor, out_back, timeout; none for a producer end)."""
+    if end_outcome is None:
+        end_outcome = {codec.END_GOAL: 1, codec.END_CRASH: 2, codec.END_OUT_OF_BOUNDS: 6,
+                       codec.END_TIME_LIMIT: codec.OUTCOME_TIMEOUT}.get(end_reason, codec.OUTCOME_NONE)
     rng = np.random.default_rng(first_step if seed is None else seed)
     obs = rng.uniform(0, 1, (n, obs_dim)).astype(np.float32)
     obs[:, 0] = np.arange(first_step, first_step + n)
@@ -38,7 +43,7 @@ def make_chunk(first_step: int = 0, n: int = 32, producer_id: int = 1, run_id: i
                  u=rng.normal(0, 1, (n, 4)).astype(np.float32), log_prob=np.full(n, -3.0, np.float32),
                  value=np.linspace(0.0, 1.0, n).astype(np.float32), reward=terms.sum(axis=1),
                  reward_terms=terms, collided=np.zeros(n, bool), terminated=terminated,
-                 truncated=truncated, end_reason=end_reason,
+                 truncated=truncated, end_reason=end_reason, end_outcome=end_outcome, end_position=end_position,
                  lstm_h=np.full(lstm_dim, 0.1, np.float32) if lstm_dim else None,
                  lstm_c=np.full(lstm_dim, -0.1, np.float32) if lstm_dim else None,
                  bootstrap_value=bootstrap)

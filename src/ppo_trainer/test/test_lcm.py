@@ -44,19 +44,33 @@ def test_open_envelope_reports_decode_error_for_truncated_extended_or_foreign_by
 
 def test_chunk_round_trip_keeps_every_field_and_fits_one_datagram():
     c = make_chunk(first_step=64, n=32, producer_id=3, run_id=44, episode_id=9, sequence=17, version=5,
-                   end_reason=codec.END_TIME_LIMIT, bootstrap=2.5, memory_start=10)
+                   end_reason=codec.END_TIME_LIMIT, bootstrap=2.5, memory_start=10,
+                   end_position=(12.5, -0.75, 2.25))
     payload = codec.encode_chunk(c)
     assert len(codec.seal(KEY, "P_ROLLOUT", 1, payload)) < 60_000
     d = codec.decode_chunk(payload)
     for name in ("producer_id", "run_id", "episode_id", "sequence", "first_step", "memory_start",
-                 "policy_version", "end_reason"):
+                 "policy_version", "end_reason", "end_outcome", "end_position"):
         assert getattr(d, name) == getattr(c, name), name
     for name in ("obs", "u", "log_prob", "value", "reward", "reward_terms", "collided", "terminated",
                  "truncated", "lstm_h", "lstm_c"):
         np.testing.assert_array_equal(getattr(d, name), getattr(c, name), err_msg=name)
     assert d.bootstrap_value == 2.5
+    assert d.outcome == "timeout"
     assert d.obs.dtype == np.float32 and d.obs.shape == (32, 369)
     assert not d.obs.flags.owndata  # a view of the payload: one numpy call, no copy per value
+
+
+@pytest.mark.parametrize("end_reason, end_outcome, name", [
+    (codec.END_GOAL, 1, "success"), (codec.END_CRASH, 2, "crashed_floor"), (codec.END_CRASH, 3, "crashed_tilt"),
+    (codec.END_CRASH, 4, "crashed_press"), (codec.END_CRASH, 5, "crashed_nonfinite"),
+    (codec.END_OUT_OF_BOUNDS, 6, "out_back"), (codec.END_OUT_OF_BOUNDS, 7, "out_front"),
+    (codec.END_OUT_OF_BOUNDS, 8, "out_roof"), (codec.END_OUT_OF_BOUNDS, 9, "out_side"),
+    (codec.END_TIME_LIMIT, 10, "timeout"), (codec.END_PRODUCER, 0, "producer")])
+def test_every_end_outcome_decodes_under_its_end_reason(end_reason, end_outcome, name):
+    c = make_chunk(n=3, end_reason=end_reason, end_outcome=end_outcome, end_position=(1.0, 2.0, 3.0))
+    d = codec.decode_chunk(codec.encode_chunk(c))
+    assert (d.end_reason, d.end_outcome, d.outcome, d.end_position) == (end_reason, end_outcome, name, (1, 2, 3))
 
 
 def test_chunk_without_lstm_and_nan_bootstrap_decodes():
@@ -69,12 +83,33 @@ def test_chunk_without_lstm_and_nan_bootstrap_decodes():
     (lambda c: c.terminated.__setitem__(3, True), "before the chunk's last step"),
     (lambda c: c.obs.__setitem__((0, 0), np.nan), "non-finite"),
     (lambda c: setattr(c, "memory_start", 40), "memory_start"),
+    (lambda c: setattr(c, "end_outcome", codec.OUTCOME_TIMEOUT), "end_outcome"),
 ])
 def test_decode_chunk_rejects_inconsistent_payloads(break_it, message):
     c = make_chunk(first_step=32, n=8)
     break_it(c)
     with pytest.raises(codec.PayloadError, match=message):
         codec.decode_chunk(codec.encode_chunk(c))
+
+
+@pytest.mark.parametrize("end_reason, end_outcome, position", [
+    (codec.END_CRASH, 6, (0.0, 0.0, 0.0)),  # an out-of-bounds outcome under "crashed"
+    (codec.END_GOAL, 10, (0.0, 0.0, 0.0)),
+    (codec.END_PRODUCER, 10, (0.0, 0.0, 0.0)),  # a producer end has no simulator outcome
+    (codec.END_TIME_LIMIT, 11, (0.0, 0.0, 0.0)),  # beyond the table
+    (codec.END_GOAL, 1, (math.nan, 0.0, 0.0)),
+])
+def test_decode_chunk_rejects_an_end_outcome_or_position_that_does_not_fit(end_reason, end_outcome, position):
+    c = make_chunk(n=4, end_reason=end_reason, end_outcome=end_outcome, end_position=position)
+    with pytest.raises(codec.PayloadError, match="end_outcome|end_position"):
+        codec.decode_chunk(codec.encode_chunk(c))
+
+
+def test_decode_chunk_refuses_the_previous_schema():
+    payload = bytearray(codec.encode_chunk(make_chunk(n=2)))
+    payload[8:10] = (1).to_bytes(2, "big")
+    with pytest.raises(codec.PayloadError, match="schema 1, expected 2"):
+        codec.decode_chunk(bytes(payload))
 
 
 def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():

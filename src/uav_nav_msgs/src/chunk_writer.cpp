@@ -94,9 +94,15 @@ void ChunkWriter::addStep(const StepRecord& s) {
   ended_by_flag_ = s.terminated || s.truncated;
 }
 
-bool ChunkWriter::endEpisode(EndReason reason, float bootstrap_value) {
+bool ChunkWriter::endEpisode(EndReason reason, float bootstrap_value, const EpisodeEnd& end) {
   if (!in_episode_) throw std::logic_error("ChunkWriter: endEpisode outside an episode");
   if (reason == EndReason::kNone) throw std::invalid_argument("ChunkWriter: endEpisode needs a reason");
+  if ((reason == EndReason::kProducer) != (end.outcome == 0)) {
+    throw std::invalid_argument("ChunkWriter: a simulator end needs its outcome, a producer end none");
+  }
+  for (const float x : end.position_m) {
+    if (!std::isfinite(x)) throw std::invalid_argument("ChunkWriter: non-finite end position");
+  }
   if (held_ == 0) {
     in_episode_ = false;
     ended_by_flag_ = false;
@@ -119,7 +125,7 @@ bool ChunkWriter::endEpisode(EndReason reason, float bootstrap_value) {
     }
     chunk_.truncated.back() = 1;
   }
-  emit(terminated ? 0.0f : bootstrap_value, reason);
+  emit(terminated ? 0.0f : bootstrap_value, reason, end);
   in_episode_ = false;
   ended_by_flag_ = false;
   return true;
@@ -131,13 +137,15 @@ void ChunkWriter::flush() {
 
 void ChunkWriter::resetMemory() { split_before_next_ = true; }
 
-void ChunkWriter::emit(float bootstrap_value, EndReason reason) {
-  chunk_.schema_version = kSchemaVersion;
+void ChunkWriter::emit(float bootstrap_value, EndReason reason, const EpisodeEnd& end) {
+  chunk_.schema_version = kChunkSchemaVersion;
   chunk_.n = static_cast<int16_t>(held_);
   chunk_.obs_dim = static_cast<int16_t>(config_.obs_dim);
   chunk_.obs_length = static_cast<int32_t>(chunk_.obs.size());
   chunk_.lstm_dim = static_cast<int16_t>(config_.lstm_dim);
   chunk_.end_reason = static_cast<int8_t>(reason);
+  chunk_.end_outcome = end.outcome;
+  for (int k = 0; k < 3; ++k) chunk_.end_position[k] = end.position_m[static_cast<std::size_t>(k)];
   chunk_.bootstrap_value = bootstrap_value;
   chunk_.sequence = sequence_->next();
   sink_(chunk_);

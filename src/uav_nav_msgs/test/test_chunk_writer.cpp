@@ -11,10 +11,13 @@ namespace {
 
 using uav_nav_lcm::ChunkWriter;
 using uav_nav_lcm::EndReason;
+using uav_nav_lcm::EpisodeEnd;
 using uav_nav_lcm::StepRecord;
 
 constexpr int kObs = 369;
 constexpr int kLstm = 128;
+// uav_sim::EpisodeOutcome codes (opaque to this library).
+constexpr int8_t kSuccess = 1, kCrashedTilt = 3, kTimeout = 10;
 
 struct Recorder {
   std::vector<uavnav::rollout_chunk> chunks;
@@ -62,7 +65,7 @@ TEST(ChunkWriter, test_seventy_steps_give_chunks_of_32_32_6_with_sequences_and_b
     w.addStep(s);
   }
   ASSERT_EQ(rec.chunks.size(), 2u);  // the second full chunk waits for step 64's value
-  EXPECT_TRUE(w.endEpisode(EndReason::kTimeLimit, 123.0f));
+  EXPECT_TRUE(w.endEpisode(EndReason::kTimeLimit, 123.0f, EpisodeEnd{kTimeout, {4.5f, -0.25f, 1.5f}}));
   ASSERT_EQ(rec.chunks.size(), 3u);
   const int sizes[] = {32, 32, 6};
   for (int i = 0; i < 3; ++i) {
@@ -84,6 +87,13 @@ TEST(ChunkWriter, test_seventy_steps_give_chunks_of_32_32_6_with_sequences_and_b
   EXPECT_EQ(rec.chunks[0].end_reason, 0);
   EXPECT_EQ(rec.chunks[2].end_reason, static_cast<int8_t>(EndReason::kTimeLimit));
   EXPECT_EQ(rec.chunks[2].truncated.back(), 1);
+  EXPECT_EQ(rec.chunks[0].end_outcome, 0);
+  EXPECT_EQ(rec.chunks[0].end_position[0], 0.0f);
+  EXPECT_EQ(rec.chunks[2].end_outcome, kTimeout);
+  EXPECT_EQ(rec.chunks[2].end_position[0], 4.5f);
+  EXPECT_EQ(rec.chunks[2].end_position[1], -0.25f);
+  EXPECT_EQ(rec.chunks[2].end_position[2], 1.5f);
+  EXPECT_EQ(rec.chunks[2].schema_version, uav_nav_lcm::kChunkSchemaVersion);
   EXPECT_LT(uav_nav_lcm::encodeChunk(rec.chunks[0]).size(), 60000u);
 }
 
@@ -93,12 +103,12 @@ TEST(ChunkWriter, test_terminal_end_has_zero_bootstrap_and_requires_terminated_f
   StepSource src;
   w.beginEpisode(1);
   w.addStep(src.at(0));
-  EXPECT_THROW(w.endEpisode(EndReason::kCrashed), std::invalid_argument);
+  EXPECT_THROW(w.endEpisode(EndReason::kCrashed, 0.0f, EpisodeEnd{kCrashedTilt, {}}), std::invalid_argument);
   StepRecord last = src.at(1);
   last.terminated = true;
   w.addStep(last);
   EXPECT_THROW(w.addStep(src.at(2)), std::logic_error);
-  EXPECT_TRUE(w.endEpisode(EndReason::kReachedGoal, 99.0f));
+  EXPECT_TRUE(w.endEpisode(EndReason::kReachedGoal, 99.0f, EpisodeEnd{kSuccess, {28.4f, 0.1f, 1.6f}}));
   ASSERT_EQ(rec.chunks.size(), 1u);
   EXPECT_EQ(rec.chunks[0].bootstrap_value, 0.0f);
   EXPECT_EQ(rec.chunks[0].end_reason, static_cast<int8_t>(EndReason::kReachedGoal));
@@ -173,16 +183,35 @@ TEST(ChunkWriter, test_writers_sharing_a_sequence_counter_number_chunks_without_
   }
 }
 
+TEST(ChunkWriter, test_end_outcome_is_required_for_a_simulator_end_and_refused_for_a_producer_end) {
+  Recorder rec;
+  ChunkWriter w = makeWriter(&rec);
+  StepSource src;
+  w.beginEpisode(8);
+  StepRecord s = src.at(0);
+  s.truncated = true;
+  w.addStep(s);
+  EXPECT_THROW(w.endEpisode(EndReason::kTimeLimit, 1.0f, EpisodeEnd{}), std::invalid_argument);
+  EXPECT_THROW(w.endEpisode(EndReason::kProducer, 1.0f, EpisodeEnd{kTimeout, {}}), std::invalid_argument);
+  EXPECT_THROW(w.endEpisode(EndReason::kTimeLimit, 1.0f, EpisodeEnd{kTimeout, {std::nanf(""), 0.0f, 0.0f}}),
+               std::invalid_argument);
+  EXPECT_TRUE(rec.chunks.empty());
+  EXPECT_TRUE(w.endEpisode(EndReason::kTimeLimit, 1.0f, EpisodeEnd{kTimeout, {}}));
+  EXPECT_EQ(rec.chunks.size(), 1u);
+}
+
 TEST(ChunkWriter, test_truncation_needs_finite_bootstrap_and_producer_end_marks_truncated) {
   Recorder rec;
   ChunkWriter w = makeWriter(&rec);
   StepSource src;
   w.beginEpisode(6);
   w.addStep(src.at(0));
-  EXPECT_THROW(w.endEpisode(EndReason::kProducer, std::nanf("")), std::invalid_argument);
-  EXPECT_TRUE(w.endEpisode(EndReason::kProducer, 5.0f));
+  EXPECT_THROW(w.endEpisode(EndReason::kProducer, std::nanf(""), EpisodeEnd{}), std::invalid_argument);
+  EXPECT_TRUE(w.endEpisode(EndReason::kProducer, 5.0f, EpisodeEnd{0, {3.0f, 0.0f, 1.0f}}));
   ASSERT_EQ(rec.chunks.size(), 1u);
   EXPECT_EQ(rec.chunks[0].truncated[0], 1);
+  EXPECT_EQ(rec.chunks[0].end_outcome, 0);
+  EXPECT_EQ(rec.chunks[0].end_position[0], 3.0f);
   EXPECT_EQ(rec.chunks[0].bootstrap_value, 5.0f);
   EXPECT_THROW(w.addStep(src.at(1)), std::logic_error);  // no episode
 }

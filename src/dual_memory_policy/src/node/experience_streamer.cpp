@@ -79,8 +79,9 @@ void ExperienceStream::onAnnounce(const lcmp::AnnounceInfo& info) {
 ExperienceStream::Joined ExperienceStream::observe(const StepOutcome* outcome) {
   if (!pending_) return Joined::kNothing;
   const Pending& p = *pending_;
+  const bool ends = outcome != nullptr && (outcome->terminated || outcome->truncated);
   if (outcome == nullptr || outcome->episode_id != p.episode.episode_id ||
-      outcome->step != p.episode.step + 1) {
+      outcome->step != p.episode.step + 1 || (ends && outcome->outcome == 0)) {
     breakEpisode();
     return Joined::kBroken;
   }
@@ -106,8 +107,9 @@ ExperienceStream::Joined ExperienceStream::observe(const StepOutcome* outcome) {
   last_value_ = p.value;
   spare_ = std::move(*pending_);
   pending_.reset();
+  end_ = lcmp::EpisodeEnd{static_cast<int8_t>(outcome->outcome), outcome->position_m};
   if (rec.terminated) {
-    writer_->endEpisode(terminalReason(*outcome), 0.0f);
+    writer_->endEpisode(terminalReason(*outcome), 0.0f, end_);
     writer_episode_.reset();
     ++counters_.episodes;
     return Joined::kEnded;
@@ -141,7 +143,7 @@ void ExperienceStream::acted(const StepRecord& rec) {
   if (writer_ == nullptr) throw std::logic_error("ExperienceStream::acted before any adopted policy");
   if (awaits_bootstrap_) {
     // The truncated episode's terminal value never came: V of its last step stands in.
-    writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_);
+    writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_, end_);
     awaits_bootstrap_ = false;
     writer_episode_.reset();
     ++counters_.episodes;
@@ -180,7 +182,7 @@ void ExperienceStream::acted(const StepRecord& rec) {
 void ExperienceStream::terminalValue(float value) {
   if (!awaits_bootstrap_) return;
   awaits_bootstrap_ = false;
-  writer_->endEpisode(lcmp::EndReason::kTimeLimit, std::isfinite(value) ? value : last_value_);
+  writer_->endEpisode(lcmp::EndReason::kTimeLimit, std::isfinite(value) ? value : last_value_, end_);
   writer_episode_.reset();
   ++counters_.episodes;
 }
@@ -197,7 +199,7 @@ void ExperienceStream::breakEpisode() {
   }
   if (writer_ != nullptr) {
     if (awaits_bootstrap_) {
-      writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_);
+      writer_->endEpisode(lcmp::EndReason::kTimeLimit, last_value_, end_);
       awaits_bootstrap_ = false;
       ++counters_.episodes;
     } else {

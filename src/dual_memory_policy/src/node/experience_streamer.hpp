@@ -46,6 +46,10 @@ struct StepOutcome {
   bool truncated = false;
   bool reached_goal = false;  // the causes of `terminated`; a crash is the remaining one
   bool out_of_bounds = false;
+  // EpisodeStep.outcome (uav_sim::EpisodeOutcome code, non-zero on the step that ends an
+  // episode) and the vehicle position of the observation (odometry pose, m).
+  uint8_t outcome = 0;
+  std::array<float, 3> position_m{};
 };
 
 struct StreamCounters {
@@ -139,6 +143,7 @@ class ExperienceStream {
   std::optional<Pending> pending_;
   Pending spare_;  // keeps the buffers of the last pending step for the next one
   bool awaits_bootstrap_ = false;
+  uav_nav_lcm::EpisodeEnd end_;  // of the truncated episode that awaits its bootstrap
   float last_value_ = 0.0f;  // value of the last added step
   bool flushed_ = false;
   StreamCounters counters_;

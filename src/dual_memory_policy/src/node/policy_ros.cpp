@@ -97,6 +97,7 @@ StepOutcome outcomeOf(const uav_nav_msgs::EpisodeStep& m) {
   o.truncated = m.truncated;
   o.reached_goal = m.reached_goal;
   o.out_of_bounds = m.out_of_bounds;
+  o.outcome = m.outcome;
   return o;
 }
 
@@ -530,7 +531,11 @@ void PolicyRos::answerScan(sensor_msgs::LaserScan::ConstPtr scan_ptr, bool unsyn
 
 void PolicyRos::joinOutcome(const ros::Time& stamp) {
   const uav_nav_msgs::EpisodeStep* msg = exactEpisode(stamp);
-  const StepOutcome outcome = msg ? outcomeOf(*msg) : StepOutcome{};
+  StepOutcome outcome = msg ? outcomeOf(*msg) : StepOutcome{};
+  if (odom_) {
+    const Vector3& p = odom_->vehicle.position_m;
+    outcome.position_m = {static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)};
+  }
   if (stream_->observe(msg ? &outcome : nullptr) == ExperienceStream::Joined::kBroken &&
       gap_throttle_.ready()) {
     ROS_WARN("policy_node: the outcome of the last streamed step did not come with the "

@@ -18,7 +18,8 @@ import numpy as np
 
 from uavnav import policy_announce, rollout_chunk, signed_envelope
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 1  # signed_envelope and policy_announce
+CHUNK_SCHEMA_VERSION = 2  # rollout_chunk (v2: end_outcome, end_position)
 TAG_BYTES = 32
 MAX_CHUNK_STEPS = 32
 ACT_DIM = 4
@@ -32,10 +33,29 @@ END_NONE, END_GOAL, END_CRASH, END_OUT_OF_BOUNDS, END_TIME_LIMIT, END_PRODUCER =
 _TERMINAL_REASONS = (END_GOAL, END_CRASH, END_OUT_OF_BOUNDS)
 _TRUNCATING_REASONS = (END_TIME_LIMIT, END_PRODUCER)
 
+# rollout_chunk.end_outcome: the simulator's detailed end (uav_sim::EpisodeOutcome, whose
+# outcomeName() these mirror; test_episodes_csv.py checks them against the C++ worker).
+OUTCOME_NAMES = ("none", "success", "crashed_floor", "crashed_tilt", "crashed_press",
+                 "crashed_nonfinite", "out_back", "out_front", "out_roof", "out_side", "timeout")
+OUTCOME_NONE, OUTCOME_SUCCESS, OUTCOME_TIMEOUT = 0, 1, 10
+# The outcome name of an episode ended by its producer (no simulator outcome).
+PRODUCER_OUTCOME = "producer"
+# The end_reason each outcome code belongs to.
+_REASON_OF_OUTCOME = ((END_NONE,) + (END_GOAL,) + (END_CRASH,) * 4 + (END_OUT_OF_BOUNDS,) * 4
+                      + (END_TIME_LIMIT,))
+
+
+def outcome_name(end_reason: int, end_outcome: int) -> str:
+    """The episode's outcome as the CSV logs name it ("success", "crashed_floor", ...,
+    "producer" for an episode its producer ended)."""
+    return PRODUCER_OUTCOME if end_reason == END_PRODUCER else OUTCOME_NAMES[end_outcome]
+
 _ENV_FINGERPRINT = signed_envelope._get_packed_fingerprint()
 _CHUNK_FINGERPRINT = rollout_chunk._get_packed_fingerprint()
 # schema, producer, run, episode, sequence, first_step, memory_start, policy_version, n, obs_dim, obs_length
 _CHUNK_HEAD = struct.Struct(">hqqqqiiihhi")
+# end_reason, end_outcome, end_position[3], lstm_dim
+_CHUNK_END = struct.Struct(">bbfffh")
 _ENV_HEAD = struct.Struct(">hiqi")  # schema_version, key_id, session_id, payload_length
 _SESSION = struct.Struct(">q")
 
@@ -146,6 +166,8 @@ class Chunk:
     terminated: np.ndarray  # (n,) bool
     truncated: np.ndarray  # (n,) bool
     end_reason: int = END_NONE
+    end_outcome: int = OUTCOME_NONE  # OUTCOME_NAMES index when the chunk ends the episode
+    end_position: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # map (m), after the last step
     lstm_h: Optional[np.ndarray] = None  # (H,) before the first step, None without an LSTM
     lstm_c: Optional[np.ndarray] = None
     bootstrap_value: float = math.nan
@@ -163,10 +185,14 @@ class Chunk:
     def ends_episode(self) -> bool:
         return self.end_reason != END_NONE
 
+    @property
+    def outcome(self) -> str:
+        return outcome_name(self.end_reason, self.end_outcome)
+
 
 def encode_chunk(c: Chunk) -> bytes:
     m = rollout_chunk()
-    m.schema_version = SCHEMA_VERSION
+    m.schema_version = CHUNK_SCHEMA_VERSION
     m.producer_id, m.run_id, m.episode_id, m.sequence = c.producer_id, c.run_id, c.episode_id, c.sequence
     m.first_step, m.memory_start, m.policy_version = c.first_step, c.memory_start, c.policy_version
     m.n = c.n
@@ -182,6 +208,8 @@ def encode_chunk(c: Chunk) -> bytes:
     m.terminated = [bool(x) for x in c.terminated]
     m.truncated = [bool(x) for x in c.truncated]
     m.end_reason = c.end_reason
+    m.end_outcome = c.end_outcome
+    m.end_position = [float(x) for x in c.end_position]
     h = np.zeros(0, np.float32) if c.lstm_h is None else np.asarray(c.lstm_h, dtype=np.float32)
     cc = np.zeros(0, np.float32) if c.lstm_c is None else np.asarray(c.lstm_c, dtype=np.float32)
     m.lstm_dim = int(h.shape[0])
@@ -202,8 +230,8 @@ def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
         raise PayloadError("not a rollout_chunk (type fingerprint mismatch or too short)")
     (schema, producer_id, run_id, episode_id, sequence, first_step, memory_start, policy_version,
      n, odim, olen) = _CHUNK_HEAD.unpack_from(payload, 8)
-    if schema != SCHEMA_VERSION:
-        raise PayloadError(f"rollout_chunk schema {schema}, expected {SCHEMA_VERSION}")
+    if schema != CHUNK_SCHEMA_VERSION:
+        raise PayloadError(f"rollout_chunk schema {schema}, expected {CHUNK_SCHEMA_VERSION}")
     if not 1 <= n <= MAX_CHUNK_STEPS:
         raise PayloadError(f"n = {n}, expected 1..{MAX_CHUNK_STEPS}")
     if odim != obs_dim or olen != n * obs_dim * 4:
@@ -214,7 +242,7 @@ def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
         raise PayloadError(f"policy_version {policy_version} < 0")
     pos = 8 + _CHUNK_HEAD.size
     n_floats = n * (ACT_DIM + 3 + N_TERMS)  # u, log_prob, value, reward, reward_terms
-    fixed_end = pos + olen + 4 * n_floats + 3 * n + 1 + 2
+    fixed_end = pos + olen + 4 * n_floats + 3 * n + _CHUNK_END.size
     if size < fixed_end:
         raise PayloadError(f"rollout_chunk truncated: {size} bytes, its steps need {fixed_end}")
     obs = np.frombuffer(payload, dtype="<f4", count=n * obs_dim, offset=pos).reshape(n, obs_dim)
@@ -223,9 +251,8 @@ def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
     pos += 4 * n_floats
     flags = np.frombuffer(payload, dtype=np.int8, count=3 * n, offset=pos) != 0
     pos += 3 * n
-    reason = int(np.frombuffer(payload, dtype=np.int8, count=1, offset=pos)[0])
-    (lstm_dim,) = struct.unpack_from(">h", payload, pos + 1)
-    pos += 3
+    reason, end_outcome, ex, ey, ez, lstm_dim = _CHUNK_END.unpack_from(payload, pos)
+    pos += _CHUNK_END.size
     if lstm_dim < 0:
         raise PayloadError(f"lstm_dim {lstm_dim} < 0")
     if size != pos + 8 * lstm_dim + 4:
@@ -257,11 +284,16 @@ def decode_chunk(payload: bytes, obs_dim: int = 369) -> Chunk:
         raise PayloadError(f"end_reason {reason} disagrees with the last step's flags "
                            f"(terminated {bool(terminated[-1])}, truncated {bool(truncated[-1])}, "
                            f"bootstrap {bootstrap})")
+    expected = END_NONE if reason == END_PRODUCER else reason
+    if not (0 <= end_outcome < len(OUTCOME_NAMES) and _REASON_OF_OUTCOME[end_outcome] == expected):
+        raise PayloadError(f"end_outcome {end_outcome} does not belong to end_reason {reason}")
+    if not all(math.isfinite(x) for x in (ex, ey, ez)):
+        raise PayloadError("non-finite end_position")
     return Chunk(producer_id=producer_id, run_id=run_id, episode_id=episode_id, sequence=sequence,
                  first_step=first_step, memory_start=memory_start, policy_version=policy_version,
                  obs=obs, u=u, log_prob=log_prob, value=value, reward=reward, reward_terms=terms,
                  collided=collided, terminated=terminated, truncated=truncated, end_reason=reason,
-                 lstm_h=lstm_h, lstm_c=lstm_c, bootstrap_value=0.0 if terminated[-1] else float(bootstrap))
+                 end_outcome=end_outcome, end_position=(ex, ey, ez), lstm_h=lstm_h, lstm_c=lstm_c, bootstrap_value=0.0 if terminated[-1] else float(bootstrap))
 
 
 # ----- policy announce -----

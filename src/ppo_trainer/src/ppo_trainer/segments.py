@@ -73,6 +73,8 @@ class EpisodeRecord:
     collisions: int
     success: bool
     end_reason: int
+    outcome: str  # lcm_codec.outcome_name: "success", "crashed_floor", ..., "timeout", "producer"
+    end_position: Tuple[float, float, float]  # map (m), after the last step
     complete: bool  # every step from 0 was seen (no gap)
     policy_version: int
 
@@ -172,7 +174,7 @@ class SegmentBuilder:
                 producer_id=pid, run_id=run, episode_id=chunk.episode_id, length=ep.length,
                 raw_return=ep.raw_return, terms=ep.terms.copy(), collisions=ep.collisions,
                 success=chunk.end_reason == END_GOAL, end_reason=chunk.end_reason,
-                complete=ep.complete, policy_version=chunk.policy_version))
+                outcome=chunk.outcome, end_position=chunk.end_position, complete=ep.complete, policy_version=chunk.policy_version))
             del self._episodes[key]
         return joined
 

@@ -81,8 +81,9 @@ class ToyCorridorEnv:
         o[366:368] = (self.goal - self.pos) / 30.0
         return o
 
-    def step(self, u: np.ndarray) -> Tuple[np.ndarray, float, np.ndarray, bool, bool, bool, int]:
-        """(next obs, reward, terms[5], collided, terminated, truncated, end_reason)."""
+    def step(self, u: np.ndarray) -> Tuple[np.ndarray, float, np.ndarray, bool, bool, bool, int, int]:
+        """(next obs, reward, terms[5], collided, terminated, truncated, end_reason, end_outcome).
+        Leaving the corridor sideways or backwards is out of bounds (out_side, out_back)."""
         c = self.cfg
         d_prev = float(np.linalg.norm(self.goal - self.pos))
         new_vel = np.clip(u[:2], -1.0, 1.0) * np.asarray(c.action_limits[:2])
@@ -93,7 +94,8 @@ class ToyCorridorEnv:
         self.t += 1
         d = float(np.linalg.norm(self.goal - self.pos))
         reached = d < c.goal_radius_m
-        crashed = abs(self.pos[1]) > c.half_width_m or self.pos[0] < c.back_wall_m
+        out_side, out_back = abs(self.pos[1]) > c.half_width_m, self.pos[0] < c.back_wall_m
+        crashed = out_side or out_back
         terminated = reached or crashed
         terms[4] = c.progress_k * (d_prev - (0.0 if terminated else c.gamma * d))
         if reached:
@@ -101,9 +103,16 @@ class ToyCorridorEnv:
         if crashed:
             terms[1] = c.crash_reward
         truncated = not terminated and self.t >= c.t_max
-        reason = (codec.END_GOAL if reached else codec.END_CRASH if crashed
-                  else codec.END_TIME_LIMIT if truncated else codec.END_NONE)
-        return self._obs(), float(terms.sum()), terms, crashed, terminated, truncated, reason
+        reason, outcome = ((codec.END_GOAL, codec.OUTCOME_SUCCESS) if reached
+                           else (codec.END_OUT_OF_BOUNDS, codec.OUTCOME_NAMES.index("out_side")) if out_side
+                           else (codec.END_OUT_OF_BOUNDS, codec.OUTCOME_NAMES.index("out_back")) if out_back
+                           else (codec.END_TIME_LIMIT, codec.OUTCOME_TIMEOUT) if truncated
+                           else (codec.END_NONE, codec.OUTCOME_NONE))
+        return self._obs(), float(terms.sum()), terms, crashed, terminated, truncated, reason, outcome
+
+    @property
+    def position(self) -> Tuple[float, float, float]:
+        return (float(self.pos[0]), float(self.pos[1]), 0.0)
 
 
 class SequenceCounter:
@@ -154,11 +163,12 @@ class PyChunkWriter:
         self._rows.append(row)
         self.step += 1
 
-    def end_episode(self, reason: int, bootstrap_value: float) -> None:
+    def end_episode(self, reason: int, bootstrap_value: float, outcome: int,
+                    position: Tuple[float, float, float]) -> None:
         if self._rows:
             if reason == codec.END_PRODUCER:
                 self._rows[-1]["truncated"] = True
-            self._emit(0.0 if self._rows[-1]["terminated"] else bootstrap_value, reason)
+            self._emit(0.0 if self._rows[-1]["terminated"] else bootstrap_value, reason, outcome, position)
 
     def flush(self) -> None:
         if self._rows and not (self._rows[-1]["terminated"] or self._rows[-1]["truncated"]):
@@ -167,7 +177,8 @@ class PyChunkWriter:
     def reset_memory(self) -> None:
         self._split = True
 
-    def _emit(self, bootstrap: float, reason: int) -> None:
+    def _emit(self, bootstrap: float, reason: int, outcome: int = codec.OUTCOME_NONE,
+              position: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         rows = self._rows
         col = lambda k, dt: np.asarray([r[k] for r in rows], dtype=dt)  # noqa: E731
         h, c = self._lstm if self._lstm is not None else (None, None)
@@ -178,7 +189,8 @@ class PyChunkWriter:
             u=col("u", np.float32), log_prob=col("log_prob", np.float32), value=col("value", np.float32),
             reward=col("reward", np.float32), reward_terms=col("terms", np.float32),
             collided=col("collided", bool), terminated=col("terminated", bool),
-            truncated=col("truncated", bool), end_reason=reason, lstm_h=h, lstm_c=c,
+            truncated=col("truncated", bool), end_reason=reason, end_outcome=outcome, end_position=position,
+            lstm_h=h, lstm_c=c,
             bootstrap_value=float(bootstrap)))
         self._rows = []
 
@@ -256,7 +268,7 @@ class StreamProducer:
             std = np.exp(out.log_std.numpy())
             u = (out.mean.numpy() + std * self.rng.standard_normal(4)).astype(np.float32)
             lp = float(log_prob(out.mean, out.log_std, torch.from_numpy(u)))
-            nxt, reward, terms, collided, term, trunc, reason = env.step(u)
+            nxt, reward, terms, collided, term, trunc, reason, outcome = env.step(u)
             pos = st.step - 1
             self.history[i].append((obs, pos))
             del self.history[i][:-2 * m.config.window]
@@ -266,7 +278,7 @@ class StreamProducer:
             self.started[i] = False
             if term or trunc:
                 bootstrap = 0.0 if term else float(m.step(torch.from_numpy(nxt), False, st).value)
-                self.writers[i].end_episode(reason, bootstrap)
+                self.writers[i].end_episode(reason, bootstrap, outcome, env.position)
                 nxt = env.reset()
                 self._begin(i)
             self.obs[i] = nxt

@@ -26,7 +26,7 @@ UPDATE_COLUMNS: List[str] = [
 EPISODE_COLUMNS: List[str] = [
     "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",
     "raw_return", "goal", "collision", "stability", "smoothness", "progress", "collisions",
-    "success", "end_reason", "complete",
+    "success", "end_reason", "outcome", "end_x", "end_y", "end_z", "complete",
 ]
 TERM_NAMES = ("goal", "collision", "stability", "smoothness", "progress")
 
@@ -89,7 +89,8 @@ class TrainLog:
             "wall_s": wall_s, "update": update, "producer_id": ep.producer_id, "run_id": ep.run_id,
             "episode_id": ep.episode_id, "policy_version": ep.policy_version, "length": ep.length,
             "raw_return": ep.raw_return, "collisions": ep.collisions, "success": ep.success,
-            "end_reason": ep.end_reason, "complete": ep.complete}
+            "end_reason": ep.end_reason, "outcome": ep.outcome, "complete": ep.complete}
+        row.update(zip(("end_x", "end_y", "end_z"), (float(x) for x in ep.end_position)))
         row.update({name: float(ep.terms[i]) for i, name in enumerate(TERM_NAMES)})
         self._episodes.write(row)
 

@@ -24,6 +24,8 @@
 
 namespace uav_nav_lcm {
 
+// rollout_chunk.schema_version (the envelope and the announce keep kSchemaVersion).
+constexpr int16_t kChunkSchemaVersion = 2;
 constexpr int kActDim = 4;
 constexpr int kNumTerms = 5;
 constexpr int kMaxChunkSteps = 32;
@@ -36,6 +38,15 @@ enum class EndReason : int8_t {
   kOutOfBounds = 3,
   kTimeLimit = 4,
   kProducer = 5,  // the producer ended the episode (e.g. an external reset): truncation
+};
+
+// How an episode ended, carried by the chunk that ends it (rollout_chunk.end_outcome and
+// end_position). The outcome numbers are the simulator's (uav_sim::EpisodeOutcome); this library
+// passes them on and checks only that one is given for a simulator end (kReachedGoal ..
+// kTimeLimit) and none for kProducer.
+struct EpisodeEnd {
+  int8_t outcome = 0;
+  std::array<float, 3> position_m{};  // vehicle position in map after the last step
 };
 
 // One control step: the observation, what the policy did with it, and the outcome.
@@ -96,9 +107,10 @@ class ChunkWriter {
 
   // Ends the episode after its last added step. bootstrap_value: V(observation after the last
   // step) for kTimeLimit/kProducer (must be finite), ignored for terminal reasons. kProducer
-  // marks the last step truncated. Returns false if there was no step left to carry the end
-  // (e.g. right after flush()): the trainer then closes the episode by timeout.
-  bool endEpisode(EndReason reason, float bootstrap_value = 0.0f);
+  // marks the last step truncated. end: the outcome (non-zero unless kProducer, 0 for it) and
+  // the finite end position. Returns false if there was no step left to carry the end (e.g.
+  // right after flush()): the trainer then closes the episode by timeout.
+  bool endEpisode(EndReason reason, float bootstrap_value, const EpisodeEnd& end);
 
   // Emits the steps held so far (bootstrap NaN): call when the step quota is used up.
   void flush();
@@ -109,11 +121,12 @@ class ChunkWriter {
   void resetMemory();
 
   bool inEpisode() const { return in_episode_; }
+  int64_t episodeId() const { return episode_id_; }
   int32_t episodeStep() const { return step_; }
   int64_t chunksEmitted() const { return chunks_emitted_; }
 
  private:
-  void emit(float bootstrap_value, EndReason reason);
+  void emit(float bootstrap_value, EndReason reason, const EpisodeEnd& end = EpisodeEnd{});
 
   ChunkWriterConfig config_;
   Sink sink_;

@@ -105,6 +105,12 @@ std::map<std::string, Setter> setters() {
   dbl("status_period_s", &WorkerParams::status_period_s);
   s["print_stats"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.print_stats = toBool(k, v); };
   s["deterministic"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.deterministic = toBool(k, v); };
+  s["episodes"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const int64_t n = toInt(k, v);
+    if (n < 0 || n > 10000000) bad(k, v, "must be 0..10000000");
+    p.episodes = n;
+  };
+  str("episodes_csv", &WorkerParams::episodes_csv);
 
   // Every numeric SimConfig field (uav_sim/config_fields.hpp), "vehicle/mass_kg" -> "sim.vehicle.mass_kg".
   // A setter finds its field by name in the target config; parameters are set once, at start-up.
@@ -250,6 +256,9 @@ WorkerParams loadParams(int argc, const char* const* argv) {
   // Mean actions are not samples of the policy: such chunks must never reach a trainer.
   if (p.deterministic && p.weights.empty()) {
     throw std::invalid_argument("parameter deterministic needs fixed weights (--weights): it is for evaluation");
+  }
+  if (p.episodes > 0 && p.weights.empty()) {
+    throw std::invalid_argument("parameter episodes needs fixed weights (--weights): a trainer's versions change");
   }
   return p;
 }

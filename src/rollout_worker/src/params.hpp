@@ -30,8 +30,14 @@ struct WorkerParams {
   double duration_s = 0.0;    // stop after this long (0 = no limit)
   double status_period_s = 10.0;
   bool print_stats = false;   // a `STATS {json}` line on exit
-  // Evaluation (fixed-weights mode only): act with the mean action, as DESIGN 7 evaluates.
+  // Evaluation (fixed-weights mode only): act with the mean action, as DESIGN 7 evaluates. A
+  // deterministic worker publishes nothing: mean actions must never reach a trainer.
   bool deterministic = false;
+  // Fixed-weights mode: fly exactly this many episodes, episode j on layouts[j % L] with
+  // simulator seed `seed + j`, then stop (0 = endless episodes). docs/evaluation.md.
+  int64_t episodes = 0;
+  // One CSV row per episode the simulator ended (docs/evaluation.md); empty = none.
+  std::string episodes_csv;
   uav_sim::SimConfig sim;
 };
 

@@ -3,6 +3,8 @@
 //
 //   rollout_worker --config src/rollout_worker/config/rollout_worker.yaml --producer_id=2
 //   rollout_worker --weights policy.uavw --max_steps=100000 --print_stats   (fixed weights)
+//   rollout_worker --weights policy.uavw --deterministic --episodes=50 --layouts=0-5
+//       --episodes_csv=out.csv --print_stats   (evaluation: docs/evaluation.md; publishes nothing)
 //
 // SIGINT/SIGTERM stop it cleanly: every episode in flight is ended (producer truncation) and
 // sent before it exits.
@@ -12,11 +14,13 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include <lcm/lcm-cpp.hpp>
 
 #include "dual_memory_policy/weight_file.hpp"
+#include "episodes_csv.hpp"
 #include "params.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
@@ -34,7 +38,7 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::RolloutWorker& w,
-                 const uav_nav_lcm::LcmChunkPublisher& pub, double elapsed_s, const char* what) {
+                 const uav_nav_lcm::LcmChunkPublisher* pub, double elapsed_s, const char* what) {
   const auto& s = w.stats();
   std::fprintf(stderr,
                "[rollout_worker %lld] %s: version %d, %lld steps in %.1f s (%.0f steps/s), %lld episodes "
@@ -45,8 +49,32 @@ void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::Ro
                static_cast<long long>(s.episodes), static_cast<long long>(s.goals), static_cast<long long>(s.crashes),
                static_cast<long long>(s.out_of_bounds), static_cast<long long>(s.time_limits),
                s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
-               static_cast<long long>(pub.published()), static_cast<long long>(pub.failures()),
+               static_cast<long long>(pub ? pub->published() : 0), static_cast<long long>(pub ? pub->failures() : 0),
                static_cast<long long>(w.quotaRemaining()));
+}
+
+void printStats(const rollout_worker::WorkerParams& p, const rollout_worker::RolloutWorker& w,
+                const uav_nav_lcm::LcmChunkPublisher* pub, int64_t steps, double elapsed_s) {
+  const auto& s = w.stats();
+  std::string outcomes;
+  for (int k = 1; k < uav_sim::kNumEpisodeOutcomes; ++k) {
+    outcomes += std::string(k > 1 ? ", " : "") + "\"" + uav_sim::outcomeName(static_cast<uav_sim::EpisodeOutcome>(k)) +
+                "\": " + std::to_string(s.outcomes[static_cast<size_t>(k)]);
+  }
+  std::printf(
+      "STATS {\"producer_id\": %lld, \"envs\": %d, \"steps\": %lld, \"seconds\": %.4f, \"steps_per_s\": %.2f, "
+      "\"episodes\": %lld, \"goals\": %lld, \"crashes\": %lld, \"out_of_bounds\": %lld, \"time_limits\": %lld, "
+      "\"finished\": %lld, \"mean_return\": %.4f, \"collisions\": %lld, \"outcomes\": {%s}, \"chunks\": %lld, "
+      "\"published\": %lld, \"publish_failures\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
+      static_cast<long long>(p.producer_id), p.num_envs, static_cast<long long>(steps), elapsed_s,
+      elapsed_s > 0 ? static_cast<double>(steps) / elapsed_s : 0.0, static_cast<long long>(s.episodes),
+      static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
+      static_cast<long long>(s.time_limits), static_cast<long long>(s.finished),
+      s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0, static_cast<long long>(s.collisions),
+      outcomes.c_str(), static_cast<long long>(s.chunks), static_cast<long long>(pub ? pub->published() : 0),
+      static_cast<long long>(pub ? pub->failures() : 0), static_cast<long long>(s.adoptions),
+      static_cast<long long>(s.refusals));
+  std::fflush(stdout);
 }
 
 }  // namespace
@@ -62,19 +90,41 @@ int main(int argc, char** argv) {
   uav_nav_lcm::Key key;
   try {
     p = rollout_worker::loadParams(argc - 1, argv + 1);
-    key = uav_nav_lcm::readKeyFile(p.key_file);
+    if (!p.deterministic) key = uav_nav_lcm::readKeyFile(p.key_file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rollout_worker: %s\n", e.what());
     return 2;
   }
-  lcm::LCM lc(p.lcm_url);
-  if (!lc.good()) {
-    std::fprintf(stderr, "rollout_worker: cannot open LCM %s\n", p.lcm_url.c_str());
-    return 1;
+  // Mean actions are not samples of the policy: a deterministic worker opens no LCM at all,
+  // so nothing of an evaluation can reach a trainer.
+  const bool publishes = !p.deterministic;
+  std::unique_ptr<lcm::LCM> lc;
+  std::unique_ptr<uav_nav_lcm::LcmChunkPublisher> publisher;
+  rollout_worker::RolloutWorker::Sink sink = [](const uavnav::rollout_chunk&) {};
+  if (publishes) {
+    lc = std::make_unique<lcm::LCM>(p.lcm_url);
+    if (!lc->good()) {
+      std::fprintf(stderr, "rollout_worker: cannot open LCM %s\n", p.lcm_url.c_str());
+      return 1;
+    }
+    publisher = std::make_unique<uav_nav_lcm::LcmChunkPublisher>(lc.get(), key,
+                                                                  uav_nav_lcm::rolloutChannel(p.channel_prefix));
+    sink = publisher->sink();
   }
-  uav_nav_lcm::LcmChunkPublisher publisher(&lc, key, uav_nav_lcm::rolloutChannel(p.channel_prefix));
   const int64_t run_id = uav_nav_lcm::newRunId();
-  rollout_worker::RolloutWorker worker(p, publisher.sink(), run_id);
+  // Opened once the weights are accepted, so that a refused file leaves an existing CSV alone.
+  std::unique_ptr<rollout_worker::EpisodesCsvFile> csv;
+  rollout_worker::RolloutWorker::EpisodeSink episode_sink = [&csv](const rollout_worker::EpisodeRow& row) {
+    if (csv) csv->write(row);
+  };
+  std::unique_ptr<rollout_worker::RolloutWorker> worker_ptr;
+  try {
+    worker_ptr = std::make_unique<rollout_worker::RolloutWorker>(p, sink, run_id, episode_sink);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rollout_worker: %s\n", e.what());
+    return 2;
+  }
+  rollout_worker::RolloutWorker& worker = *worker_ptr;
   uav_nav_lcm::AnnounceReceiver receiver(key, uav_nav_lcm::policyChannel(p.channel_prefix), p.producer_id);
 
   const bool fixed = !p.weights.empty();
@@ -95,82 +145,90 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "rollout_worker: %s\n", error.c_str());
       return 1;
     }
-    publisher.setSession(p.session_id);
+    if (publisher) publisher->setSession(p.session_id);
   } else {
-    receiver.subscribe(&lc);
+    receiver.subscribe(lc.get());
+  }
+  try {
+    if (!p.episodes_csv.empty()) csv = std::make_unique<rollout_worker::EpisodesCsvFile>(p.episodes_csv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rollout_worker: %s\n", e.what());
+    return 1;
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
 
   std::string layouts;
   for (int id : p.layouts) layouts += (layouts.empty() ? "" : ",") + std::to_string(id);
-  std::fprintf(stderr,
-               "[rollout_worker %lld] run %lld, %d envs, layouts [%s], seed %llu; LCM %s, chunks on %s, %s\n",
+  const std::string episodes = p.episodes > 0 ? std::to_string(p.episodes) + " episodes (seeds from " +
+                                                    std::to_string(p.seed) + ")"
+                                              : "seed " + std::to_string(p.seed);
+  const std::string output = publishes ? "LCM " + p.lcm_url + ", chunks on " + uav_nav_lcm::rolloutChannel(p.channel_prefix)
+                                         : std::string("deterministic: nothing published");
+  std::fprintf(stderr, "[rollout_worker %lld] run %lld, %d envs, layouts [%s], %s; %s, %s\n",
                static_cast<long long>(p.producer_id), static_cast<long long>(run_id), p.num_envs, layouts.c_str(),
-               static_cast<unsigned long long>(p.seed), p.lcm_url.c_str(),
-               uav_nav_lcm::rolloutChannel(p.channel_prefix).c_str(),
+               episodes.c_str(), output.c_str(),
                fixed ? ("fixed weights " + p.weights).c_str()
                      : ("waiting for announces on " + uav_nav_lcm::policyChannel(p.channel_prefix)).c_str());
 
   const auto t0 = Clock::now();
   auto last_status = t0;
   int64_t accepted_seen = 0;
-  while (!g_stop.load()) {
-    if (p.max_steps > 0 && worker.stats().steps >= p.max_steps) break;
-    if (p.duration_s > 0 && since(t0) >= p.duration_s) break;
-    if (fixed && !worker.canStep()) break;
-    if (!fixed) {
-      // Drain everything queued (other workers' chunks share the group) so no announce waits.
-      while (lc.handleTimeout(0) > 0) {
-      }
-      const int64_t accepted = receiver.counters().accepted;
-      if (accepted != accepted_seen) {
-        accepted_seen = accepted;
-        const auto info = receiver.latest();
-        std::string error;
-        switch (worker.onAnnounce(*info, &error)) {
-          case rollout_worker::AnnounceOutcome::kAdopted:
-            publisher.setSession(info->session_id);
-            std::fprintf(stderr, "[rollout_worker %lld] policy version %d (quota %d, session %lld)\n",
-                         static_cast<long long>(p.producer_id), info->version, info->quota,
-                         static_cast<long long>(info->session_id));
-            break;
-          case rollout_worker::AnnounceOutcome::kRefused:
-            std::fprintf(stderr, "[rollout_worker %lld] refused version %d: %s\n",
-                         static_cast<long long>(p.producer_id), info->version, error.c_str());
-            break;
-          case rollout_worker::AnnounceOutcome::kIgnored:
-            break;
+  try {
+    while (!g_stop.load()) {
+      if (p.max_steps > 0 && worker.stats().steps >= p.max_steps) break;
+      if (p.duration_s > 0 && since(t0) >= p.duration_s) break;
+      if (worker.allEpisodesFlown()) break;
+      if (fixed && !worker.canStep()) break;
+      if (!fixed) {
+        // Drain everything queued (other workers' chunks share the group) so no announce waits.
+        while (lc->handleTimeout(0) > 0) {
+        }
+        const int64_t accepted = receiver.counters().accepted;
+        if (accepted != accepted_seen) {
+          accepted_seen = accepted;
+          const auto info = receiver.latest();
+          std::string error;
+          switch (worker.onAnnounce(*info, &error)) {
+            case rollout_worker::AnnounceOutcome::kAdopted:
+              publisher->setSession(info->session_id);
+              std::fprintf(stderr, "[rollout_worker %lld] policy version %d (quota %d, session %lld)\n",
+                           static_cast<long long>(p.producer_id), info->version, info->quota,
+                           static_cast<long long>(info->session_id));
+              break;
+            case rollout_worker::AnnounceOutcome::kRefused:
+              std::fprintf(stderr, "[rollout_worker %lld] refused version %d: %s\n",
+                           static_cast<long long>(p.producer_id), info->version, error.c_str());
+              break;
+            case rollout_worker::AnnounceOutcome::kIgnored:
+              break;
+          }
         }
       }
+      if (worker.canStep()) {
+        worker.tick();
+      } else if (!fixed) {
+        lc->handleTimeout(20);  // wait for the next announce
+      }
+      if (p.status_period_s > 0 &&
+          std::chrono::duration<double>(Clock::now() - last_status).count() >= p.status_period_s) {
+        last_status = Clock::now();
+        printStatus(p, worker, publisher.get(), since(t0), "status");
+      }
     }
-    if (worker.canStep()) {
-      worker.tick();
-    } else if (!fixed) {
-      lc.handleTimeout(20);  // wait for the next announce
-    }
-    if (p.status_period_s > 0 && std::chrono::duration<double>(Clock::now() - last_status).count() >= p.status_period_s) {
-      last_status = Clock::now();
-      printStatus(p, worker, publisher, since(t0), "status");
-    }
+    const double elapsed_s = since(t0);
+    const int64_t steps = worker.stats().steps;
+    worker.finish();
+    printStatus(p, worker, publisher.get(), elapsed_s, "done");
+    if (p.print_stats) printStats(p, worker, publisher.get(), steps, elapsed_s);
+  } catch (const std::exception& e) {  // the episodes CSV could not be written
+    std::fprintf(stderr, "rollout_worker: %s\n", e.what());
+    return 1;
   }
-  const double elapsed_s = since(t0);
-  const int64_t steps = worker.stats().steps;
-  worker.finish();
-  printStatus(p, worker, publisher, elapsed_s, "done");
-  if (p.print_stats) {
-    const auto& s = worker.stats();
-    std::printf(
-        "STATS {\"producer_id\": %lld, \"envs\": %d, \"steps\": %lld, \"seconds\": %.4f, \"steps_per_s\": %.2f, "
-        "\"episodes\": %lld, \"goals\": %lld, \"crashes\": %lld, \"out_of_bounds\": %lld, \"time_limits\": %lld, "
-        "\"finished\": %lld, \"mean_return\": %.4f, \"chunks\": %lld, \"publish_failures\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
-        static_cast<long long>(p.producer_id), p.num_envs, static_cast<long long>(steps), elapsed_s,
-        elapsed_s > 0 ? static_cast<double>(steps) / elapsed_s : 0.0, static_cast<long long>(s.episodes),
-        static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
-        static_cast<long long>(s.time_limits), static_cast<long long>(s.finished), s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
-        static_cast<long long>(s.chunks), static_cast<long long>(publisher.failures()),
-        static_cast<long long>(s.adoptions), static_cast<long long>(s.refusals));
-    std::fflush(stdout);
+  if (p.episodes > 0 && !worker.allEpisodesFlown()) {
+    std::fprintf(stderr, "rollout_worker: stopped before all %lld episodes were flown\n",
+                 static_cast<long long>(p.episodes));
+    return 3;
   }
   return 0;
 }

@@ -29,9 +29,28 @@ uint64_t simSeed(const WorkerParams& p) {
   return p.seed * 7919u + static_cast<uint64_t>(p.producer_id) * 1000003u;
 }
 
+std::unique_ptr<uav_sim::BatchSimulator> makeBatch(const WorkerParams& p) {
+  if (p.episodes <= 0) return std::make_unique<uav_sim::BatchSimulator>(p.sim, p.num_envs, p.layouts, simSeed(p));
+  if (p.layouts.empty()) throw std::invalid_argument("layouts is empty");
+  std::vector<uav_sim::EpisodeSpec> list;
+  list.reserve(static_cast<size_t>(p.episodes));
+  for (int64_t j = 0; j < p.episodes; ++j) {
+    list.push_back({p.layouts[static_cast<size_t>(j) % p.layouts.size()], p.seed + static_cast<uint64_t>(j)});
+  }
+  return std::make_unique<uav_sim::BatchSimulator>(p.sim, p.num_envs, std::move(list));
+}
+
+lcmp::EndReason endReasonOf(uav_sim::EpisodeOutcome o) {
+  if (o == uav_sim::EpisodeOutcome::kReachedGoal) return lcmp::EndReason::kReachedGoal;
+  if (uav_sim::isCrash(o)) return lcmp::EndReason::kCrashed;
+  if (uav_sim::isOutOfBounds(o)) return lcmp::EndReason::kOutOfBounds;
+  if (o == uav_sim::EpisodeOutcome::kTimeout) return lcmp::EndReason::kTimeLimit;
+  throw std::logic_error("rollout_worker: the episode has not ended");
+}
+
 }  // namespace
 
-RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id)
+RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink)
     : params_(params),
       sink_([this, s = std::move(sink)](const uavnav::rollout_chunk& c) {
         ++stats_.chunks;
@@ -45,13 +64,15 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
   const auto& k = params_.sim.controller;
   limits_ = {static_cast<float>(k.action_vx_max_mps), static_cast<float>(k.action_vy_max_mps),
              static_cast<float>(k.action_vz_max_mps), static_cast<float>(k.action_yaw_rate_max_radps)};
-  batch_ = std::make_unique<uav_sim::BatchSimulator>(params_.sim, num_envs_, params_.layouts, simSeed(params_));
+  batch_ = makeBatch(params_);
   const auto n = static_cast<size_t>(num_envs_);
   obs_.resize(n);
   out_.resize(n);
   u_.resize(n);
   log_prob_.assign(n, 0.0f);
-  episode_return_.assign(n, 0.0);
+  metrics_.resize(n);
+  episode_sink_ = std::move(episode_sink);
+  for (int i = 0; i < num_envs_; ++i) beginEpisode(i);  // no writers yet: the metrics only
   setpoints_ = uav_sim::BatchSimulator::Actions::Zero(num_envs_, 4);
 }
 
@@ -120,7 +141,7 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
     writers_.reserve(static_cast<size_t>(num_envs_));
     for (int i = 0; i < num_envs_; ++i) {
       writers_.emplace_back(wc, sink_, sequence_);
-      writers_.back().beginEpisode(next_episode_id_++);
+      if (!batch_->idle(i)) writers_.back().beginEpisode(nextEpisodeId(i));
     }
     h_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
     c_before_.assign(static_cast<size_t>(num_envs_ * lstm_dim_), 0.0f);
@@ -174,25 +195,37 @@ void RolloutWorker::policyStep() {
   policy_->step(obs_[0].data(), out_.data());
 }
 
-lcmp::EndReason RolloutWorker::endReasonOf(const uav_sim::StepInfo& info) const {
-  if (info.reached_goal) return lcmp::EndReason::kReachedGoal;
-  if (info.crashed) return lcmp::EndReason::kCrashed;
-  if (info.out_of_bounds) return lcmp::EndReason::kOutOfBounds;
-  return lcmp::EndReason::kTimeLimit;
+int64_t RolloutWorker::nextEpisodeId(int i) {
+  return params_.episodes > 0 ? batch_->episodeIndex(i) : next_episode_id_++;
+}
+
+void RolloutWorker::beginEpisode(int i) {
+  const uav_sim::Simulator& sim = batch_->env(i);
+  metrics_[static_cast<size_t>(i)].begin(sim.episode(), sim.state(), 1.0 / params_.sim.control_rate_hz);
+  if (!writers_.empty()) {
+    writers_[static_cast<size_t>(i)].beginEpisode(nextEpisodeId(i));
+  }
 }
 
 void RolloutWorker::endEpisode(int i, lcmp::EndReason reason, float bootstrap_value) {
   lcmp::ChunkWriter& w = writers_[static_cast<size_t>(i)];
   if (!w.inEpisode()) return;
+  const int64_t episode_id = w.episodeId();
   const bool had_steps = w.episodeStep() > 0;
-  w.endEpisode(reason, bootstrap_value);
+  const uav_sim::EpisodeSummary& m = metrics_[static_cast<size_t>(i)].summary();
+  const bool by_sim = reason != lcmp::EndReason::kProducer;
+  lcmp::EpisodeEnd end;
+  end.outcome = by_sim ? static_cast<int8_t>(m.outcome) : 0;
+  end.position_m = {static_cast<float>(m.end_m.x()), static_cast<float>(m.end_m.y()), static_cast<float>(m.end_m.z())};
+  w.endEpisode(reason, bootstrap_value, end);
   if (!had_steps) return;
   ++stats_.episodes;
-  if (reason != lcmp::EndReason::kProducer) {
+  if (by_sim) {
     ++stats_.finished;
-    stats_.return_sum += episode_return_[static_cast<size_t>(i)];
+    stats_.return_sum += m.reward.total();
+    ++stats_.outcomes[static_cast<size_t>(m.outcome)];
+    if (episode_sink_) episode_sink_(EpisodeRow{episode_id, m});
   }
-  episode_return_[static_cast<size_t>(i)] = 0.0;
   switch (reason) {
     case lcmp::EndReason::kReachedGoal: ++stats_.goals; break;
     case lcmp::EndReason::kCrashed: ++stats_.crashes; break;
@@ -219,9 +252,10 @@ int RolloutWorker::tick() {
   for (int i = 0; i < num_envs_; ++i) {
     const auto s = static_cast<size_t>(i);
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
-    if (last.done()) {
-      // Terminal observation: its value is this tick's; the batch step below resets the env.
-      endEpisode(i, endReasonOf(last), last.terminated ? 0.0f : out_[s].value);
+    if (batch_->idle(i) || last.done()) {
+      // Terminal observation: its value is this tick's; the batch step below resets the env
+      // (or leaves it idle when a fixed episode list is used up).
+      if (!batch_->idle(i)) endEpisode(i, endReasonOf(last.outcome), last.terminated ? 0.0f : out_[s].value);
       setpoints_.row(i).setZero();
       continue;
     }
@@ -235,10 +269,11 @@ int RolloutWorker::tick() {
   for (int i = 0; i < num_envs_; ++i) {
     const auto s = static_cast<size_t>(i);
     if (batch_->wasReset(i)) {
-      writers_[s].beginEpisode(next_episode_id_++);
+      beginEpisode(i);
       policy_->reset(i);
       continue;
     }
+    if (batch_->idle(i)) continue;
     const uav_sim::StepInfo& info = batch_->env(i).lastStep();
     lcmp::StepRecord rec;
     rec.obs = obs_[s].data();
@@ -258,10 +293,10 @@ int RolloutWorker::tick() {
       rec.lstm_c = c_before_.data() + s * static_cast<size_t>(lstm_dim_);
     }
     writers_[s].addStep(rec);
-    episode_return_[s] += info.reward.total();
+    metrics_[s].addStep(info, batch_->env(i).state());
     stats_.collisions += info.collided ? 1 : 0;
     // A termination needs no value: end it now so that its chunk leaves with this tick.
-    if (info.terminated) endEpisode(i, endReasonOf(info), 0.0f);
+    if (info.terminated) endEpisode(i, endReasonOf(info.outcome), 0.0f);
     ++steps;
   }
   ++stats_.ticks;
@@ -297,7 +332,7 @@ void RolloutWorker::finish() {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     const float v = out_[static_cast<size_t>(i)].value;
     if (last.terminated) {
-      endEpisode(i, endReasonOf(last), 0.0f);
+      endEpisode(i, endReasonOf(last.outcome), 0.0f);
     } else if (last.truncated) {
       endEpisode(i, lcmp::EndReason::kTimeLimit, v);
     } else {

@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +38,7 @@
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
 #include "uav_sim/batch_simulator.hpp"
+#include "uav_sim/episode_metrics.hpp"
 
 namespace rollout_worker {
 
@@ -53,6 +55,8 @@ struct WorkerStats {
   int64_t collisions = 0;     // contact events
   int64_t finished = 0;       // episodes the simulator ended (goal, crash, out, time limit)
   double return_sum = 0.0;    // raw returns of the finished episodes
+  // Finished episodes by uav_sim::EpisodeOutcome (index = its code; [0] stays 0).
+  std::array<int64_t, uav_sim::kNumEpisodeOutcomes> outcomes{};
   int64_t adoptions = 0;      // weight files taken into use
   int64_t refusals = 0;       // weight files refused (old weights kept)
 };
@@ -63,12 +67,21 @@ enum class AnnounceOutcome {
   kRefused,   // its file failed a check: the worker waits (no steps with old weights for it)
 };
 
+// An episode the simulator ended (not one ended by finish()), for the episodes CSV.
+struct EpisodeRow {
+  int64_t episode_id = 0;  // as in its chunks; with a fixed episode list (params.episodes) its index
+  uav_sim::EpisodeSummary summary;
+};
+
 class RolloutWorker {
  public:
   using Sink = uav_nav_lcm::ChunkWriter::Sink;
+  using EpisodeSink = std::function<void(const EpisodeRow&)>;
 
-  // Throws std::invalid_argument for bad parameters (layouts, sizes).
-  RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id);
+  // Throws std::invalid_argument for bad parameters (layouts, sizes). params.episodes > 0 flies
+  // that fixed list of episodes (episode j: layouts[j % L], seed + j) instead of endless ones.
+  // episode_sink (may be empty) receives every episode the simulator ends.
+  RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink = nullptr);
   ~RolloutWorker();
   RolloutWorker(const RolloutWorker&) = delete;
   RolloutWorker& operator=(const RolloutWorker&) = delete;
@@ -94,6 +107,10 @@ class RolloutWorker {
   // producer truncation with that value as bootstrap, or its own terminal reason).
   void finish();
 
+  // Fixed episode list: every episode has been flown to its end (the last terminal
+  // observations are ended by the next tick() or by finish()). Always false otherwise.
+  bool allEpisodesFlown() const { return params_.episodes > 0 && batch_->allIdle(); }
+
   const WorkerStats& stats() const { return stats_; }
   int32_t policyVersion() const { return version_; }
   int64_t sessionId() const { return session_id_; }
@@ -110,8 +127,13 @@ class RolloutWorker {
                                std::string* error) const;
   void buildObservations();
   void policyStep();  // memory (h, c) before the step saved, outputs in out_
+  // Ends env i's episode in its writer and the statistics; the simulator's end (a terminal or
+  // truncated last step) or kProducer.
   void endEpisode(int i, uav_nav_lcm::EndReason reason, float bootstrap_value);
-  uav_nav_lcm::EndReason endReasonOf(const uav_sim::StepInfo& info) const;
+  // Starts env i's episode in its metrics and (once they exist) its writer.
+  void beginEpisode(int i);
+  // Chunk episode ids count per worker; with a fixed episode list they are the list index.
+  int64_t nextEpisodeId(int i);
   // Ends the episodes whose terminal observation waits (a value pass of the current policy if
   // one of them was truncated), then flushes every writer. Returns whether the policy stepped.
   bool settle();
@@ -142,7 +164,8 @@ class RolloutWorker {
   std::vector<float> h_before_, c_before_;                    // (N * lstm_dim)
   std::vector<dual_memory_policy::Action> u_;                 // (N)
   std::vector<float> log_prob_;                               // (N)
-  std::vector<double> episode_return_;                        // (N) raw
+  std::vector<uav_sim::EpisodeMetrics> metrics_;              // (N) of the episode in flight
+  EpisodeSink episode_sink_;
   uav_sim::BatchSimulator::Actions setpoints_;
   WorkerStats stats_;
 };

@@ -2,6 +2,8 @@
 // the weight files exported by ppo_trainer (fresh init, versions 0 and 1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -12,6 +14,7 @@
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/sampler.hpp"
 #include "dual_memory_policy/weight_file.hpp"
+#include "episodes_csv.hpp"
 #include "uav_nav_lcm/envelope.hpp"
 #include "worker.hpp"
 
@@ -19,6 +22,7 @@ namespace {
 
 namespace dmp = dual_memory_policy;
 using rollout_worker::AnnounceOutcome;
+using rollout_worker::EpisodeRow;
 using rollout_worker::RolloutWorker;
 using rollout_worker::WorkerParams;
 using uav_nav_lcm::AnnounceInfo;
@@ -310,6 +314,114 @@ TEST(RolloutWorker, test_same_seed_gives_identical_chunks_and_another_producer_i
   }
   ASSERT_FALSE(c.empty());
   EXPECT_NE(a[0].u, c[0].u);
+}
+
+// A fixed list of episodes flown deterministically, as `make eval` runs it.
+WorkerParams evalParams(int envs, int64_t episodes, uint32_t t_max = 60) {
+  WorkerParams p = smallParams(envs, t_max);
+  p.layouts = {0, 7, 101};
+  p.seed = 300;
+  p.episodes = episodes;
+  p.deterministic = true;
+  return p;
+}
+
+struct Evaluated {
+  std::vector<EpisodeRow> rows;
+  std::vector<uavnav::rollout_chunk> chunks;
+  rollout_worker::WorkerStats stats;
+  bool flown = false;
+};
+
+Evaluated evaluate(const WorkerParams& p, const std::string& variant = "dual") {
+  Evaluated out;
+  Recorder rec;
+  RolloutWorker w(p, rec.sink(), 11, [&out](const EpisodeRow& r) { out.rows.push_back(r); });
+  EXPECT_EQ(w.onAnnounce(announce(variant, 0, 1 << 30)), AnnounceOutcome::kAdopted);
+  for (int ticks = 0; !w.allEpisodesFlown() && ticks < 100000; ++ticks) w.tick();
+  out.flown = w.allEpisodesFlown();
+  w.finish();
+  out.chunks = rec.chunks;
+  out.stats = w.stats();
+  return out;
+}
+
+TEST(RolloutWorker, test_a_fixed_episode_list_is_flown_once_each_and_reported_per_episode) {
+  const Evaluated e = evaluate(evalParams(2, 5));
+  ASSERT_TRUE(e.flown);
+  ASSERT_EQ(e.rows.size(), 5u);
+  std::set<int64_t> ids;
+  int64_t collisions = 0;
+  std::array<int64_t, uav_sim::kNumEpisodeOutcomes> outcomes{};
+  for (const EpisodeRow& r : e.rows) {
+    ids.insert(r.episode_id);
+    const int layouts[] = {0, 7, 101};
+    EXPECT_EQ(r.summary.layout_id, layouts[r.episode_id % 3]) << "episode " << r.episode_id;
+    EXPECT_EQ(r.summary.seed, 300u + static_cast<uint64_t>(r.episode_id));
+    EXPECT_NE(r.summary.outcome, uav_sim::EpisodeOutcome::kNone);
+    EXPECT_GE(r.summary.steps, 1u);
+    EXPECT_LE(r.summary.steps, 60u);
+    collisions += r.summary.collisions;
+    ++outcomes[static_cast<size_t>(r.summary.outcome)];
+  }
+  EXPECT_EQ(ids, (std::set<int64_t>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(e.stats.finished, 5);
+  EXPECT_EQ(e.stats.episodes, 5);  // no producer end: every episode ran to its own end
+  EXPECT_EQ(e.stats.collisions, collisions);
+  EXPECT_EQ(e.stats.outcomes, outcomes);
+}
+
+TEST(RolloutWorker, test_the_episode_ending_chunk_carries_the_rows_outcome_and_end_position) {
+  const Evaluated e = evaluate(evalParams(3, 4));
+  ASSERT_EQ(e.rows.size(), 4u);
+  const auto episodes = byEpisode(e.chunks);
+  for (const EpisodeRow& r : e.rows) {
+    const auto it = episodes.find(r.episode_id);
+    ASSERT_NE(it, episodes.end());
+    const uavnav::rollout_chunk& last = it->second.back();
+    EXPECT_EQ(last.end_outcome, static_cast<int8_t>(r.summary.outcome));
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(last.end_position[k], static_cast<float>(r.summary.end_m[k]));
+    int steps = 0;
+    float reward = 0.0f;
+    for (const auto& c : it->second) {
+      steps += c.n;
+      for (const float x : c.reward) reward += x;
+    }
+    EXPECT_EQ(steps, static_cast<int>(r.summary.steps));
+    EXPECT_NEAR(reward, r.summary.reward.total(), 1e-3 * (1.0 + std::abs(reward)));
+  }
+}
+
+TEST(RolloutWorker, test_evaluation_rows_do_not_depend_on_the_number_of_environments) {
+  const Evaluated one = evaluate(evalParams(1, 4)), three = evaluate(evalParams(3, 4));
+  ASSERT_EQ(one.rows.size(), 4u);
+  ASSERT_EQ(three.rows.size(), 4u);
+  std::map<int64_t, std::string> a, b;
+  for (const EpisodeRow& r : one.rows) a[r.episode_id] = rollout_worker::episodesCsvRow(r);
+  for (const EpisodeRow& r : three.rows) b[r.episode_id] = rollout_worker::episodesCsvRow(r);
+  EXPECT_EQ(a, b);
+}
+
+TEST(RolloutWorker, test_episodes_csv_row_has_a_value_per_column_and_efficiency_only_for_success) {
+  EpisodeRow r;
+  r.episode_id = 7;
+  r.summary.layout_id = 101;
+  r.summary.seed = 12;
+  r.summary.outcome = uav_sim::EpisodeOutcome::kOutRoof;
+  r.summary.start_m = Eigen::Vector3d(1.5, 0.0, 1.5);
+  r.summary.goal_m = Eigen::Vector3d(28.5, 0.0, 1.5);
+  r.summary.end_m = Eigen::Vector3d(3.25, -0.5, 5.01);
+  r.summary.steps = 42;
+  r.summary.reward.goal = -200.0;
+  r.summary.path_length_m = 4.0;
+  const std::string header = rollout_worker::episodesCsvHeader();
+  const std::string row = rollout_worker::episodesCsvRow(r);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+  EXPECT_EQ(row.rfind("7,101,12,out_roof,3.25,-0.5,5.01,42,-200,-200,", 0), 0u) << row;
+  EXPECT_NE(row.find(",27,4,,0"), std::string::npos) << row;  // start-goal 27 m, path 4 m, no efficiency
+  r.summary.outcome = uav_sim::EpisodeOutcome::kReachedGoal;
+  r.summary.path_length_m = 30.0;
+  EXPECT_NE(rollout_worker::episodesCsvRow(r).find(",27,30,0.9,0"), std::string::npos);
 }
 
 }  // namespace

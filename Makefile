@@ -1,5 +1,5 @@
 # Every target does its own set-up (scripts/setup.sh is idempotent and quick when all is there).
-.PHONY: setup build test bench fly train clean
+.PHONY: setup build test bench fly train eval clean
 
 setup:
 	bash scripts/setup.sh
@@ -25,6 +25,17 @@ ENVS ?= 8
 LAYOUTS ?= 0-5
 train: build
 	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) bash scripts/train.sh
+
+# Evaluation (scripts/eval.sh, docs/evaluation.md): the weight file flown deterministically on
+# fixed episodes; per-episode CSV rows and a summary with 95 % bootstrap intervals.
+#   make eval WEIGHTS=FILE [SET=static|unseen|dynamic|unseen-dynamic|all] [EPISODES=50] [SEED=1] [OUT=dir]
+# EPISODES defaults to 50 here (fly's 3 is not meant).
+SET ?= all
+EVAL_EPISODES = $(if $(filter file,$(origin EPISODES)),50,$(EPISODES))
+eval:
+	@test -n "$(WEIGHTS)" || { echo "make eval: WEIGHTS=FILE is required (a .uavw weight file), e.g. make eval WEIGHTS=results/policy.uavw SET=static" >&2; exit 2; }
+	@$(MAKE) --no-print-directory build
+	WEIGHTS="$(WEIGHTS)" SET="$(SET)" EPISODES="$(EVAL_EPISODES)" SEED="$(SEED)" OUT="$(OUT)" bash scripts/eval.sh
 
 clean:
 	rm -rf catkin_ws/build catkin_ws/devel

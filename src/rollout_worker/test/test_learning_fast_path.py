@@ -28,6 +28,7 @@ from typing import Dict, List
 import numpy as np
 import pytest
 
+from ppo_trainer import evaluate
 from ppo_trainer.trainer import Trainer, TrainerConfig
 
 UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "40"))
@@ -39,15 +40,12 @@ EASY_WORLD = ["--layouts=0", "--sim.world.length_m=8", "--sim.world.goal_x_m=6.5
 
 
 def find_worker() -> Path:
-    """The built rollout_worker in a devel space on CMAKE_PREFIX_PATH (the test runner sources
-    catkin_ws/devel), or $ROLLOUT_WORKER."""
-    if os.environ.get("ROLLOUT_WORKER"):
-        return Path(os.environ["ROLLOUT_WORKER"])
-    for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep):
-        candidate = Path(prefix) / "lib" / "rollout_worker" / "rollout_worker"
-        if prefix and candidate.is_file() and os.access(candidate, os.X_OK):
-            return candidate
-    pytest.fail("rollout_worker binary not found in any devel space on CMAKE_PREFIX_PATH: build the workspace")
+    """The built rollout_worker (ppo_trainer.evaluate.find_worker: $ROLLOUT_WORKER or a devel
+    space on CMAKE_PREFIX_PATH, which the test runner sources)."""
+    try:
+        return Path(evaluate.find_worker())
+    except evaluate.EvaluationError as e:
+        pytest.fail(str(e))
 
 
 def score(worker: Path, weights: str, key_file: str, prefix: str) -> List[Dict[str, float]]:

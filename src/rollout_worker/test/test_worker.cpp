@@ -392,14 +392,21 @@ TEST(RolloutWorker, test_the_episode_ending_chunk_carries_the_rows_outcome_and_e
   }
 }
 
-TEST(RolloutWorker, test_evaluation_rows_do_not_depend_on_the_number_of_environments) {
-  const Evaluated one = evaluate(evalParams(1, 4)), three = evaluate(evalParams(3, 4));
-  ASSERT_EQ(one.rows.size(), 4u);
-  ASSERT_EQ(three.rows.size(), 4u);
-  std::map<int64_t, std::string> a, b;
-  for (const EpisodeRow& r : one.rows) a[r.episode_id] = rollout_worker::episodesCsvRow(r);
-  for (const EpisodeRow& r : three.rows) b[r.episode_id] = rollout_worker::episodesCsvRow(r);
-  EXPECT_EQ(a, b);
+TEST(RolloutWorker, test_evaluation_is_reproducible_and_any_env_count_flies_the_same_episodes) {
+  auto byId = [](const Evaluated& e) {
+    std::map<int64_t, std::string> out;
+    for (const EpisodeRow& r : e.rows) out[r.episode_id] = rollout_worker::episodesCsvRow(r);
+    return out;
+  };
+  const Evaluated a = evaluate(evalParams(3, 5)), b = evaluate(evalParams(3, 5)), one = evaluate(evalParams(1, 5));
+  EXPECT_EQ(byId(a), byId(b));
+  // Another env count flies the same (layout, seed) episodes; its numbers may differ in the last
+  // digits (the batched products round differently per batch column).
+  ASSERT_EQ(one.rows.size(), 5u);
+  std::map<int64_t, std::pair<int, uint64_t>> episodes_a, episodes_one;
+  for (const EpisodeRow& r : a.rows) episodes_a[r.episode_id] = {r.summary.layout_id, r.summary.seed};
+  for (const EpisodeRow& r : one.rows) episodes_one[r.episode_id] = {r.summary.layout_id, r.summary.seed};
+  EXPECT_EQ(episodes_a, episodes_one);
 }
 
 TEST(RolloutWorker, test_episodes_csv_row_has_a_value_per_column_and_efficiency_only_for_success) {

@@ -34,7 +34,7 @@ _TERMINAL_REASONS = (END_GOAL, END_CRASH, END_OUT_OF_BOUNDS)
 _TRUNCATING_REASONS = (END_TIME_LIMIT, END_PRODUCER)
 
 # rollout_chunk.end_outcome: the simulator's detailed end (uav_sim::EpisodeOutcome, whose
-# outcomeName() these mirror; test_episodes_csv.py checks them against the C++ worker).
+# outcomeName() these mirror; test_evaluate.py checks them against the C++ worker).
 OUTCOME_NAMES = ("none", "success", "crashed_floor", "crashed_tilt", "crashed_press",
                  "crashed_nonfinite", "out_back", "out_front", "out_roof", "out_side", "timeout")
 OUTCOME_NONE, OUTCOME_SUCCESS, OUTCOME_TIMEOUT = 0, 1, 10

@@ -51,7 +51,7 @@ struct RewardTerms {
 
 // Why an episode ended (DESIGN 4.4), in detail. The numbers are also the wire code of
 // rollout_chunk.end_outcome and EpisodeStep.outcome (docs/lcm_protocol.md); ppo_trainer's
-// lcm_codec.OUTCOME_NAMES mirrors outcomeName() below (test_episodes_csv.py checks it).
+// lcm_codec.OUTCOME_NAMES mirrors outcomeName() below (test_evaluate.py checks it).
 enum class EpisodeOutcome : uint8_t {
   kNone = 0,              // the episode goes on
   kReachedGoal = 1,       // within goal_radius_m (3-D)

@@ -92,8 +92,8 @@ class PolicyBatch {
 
   ModelConfig config_;
   int num_streams_;
-  Eigen::VectorXf obs_mean_, obs_std_;  // (369)
-  std::vector<Linear> encoder_;         // 369 -> 256 -> 128, ReLU after each
+  Eigen::VectorXf obs_mean_, obs_std_;  // (obs_dim)
+  std::vector<Linear> encoder_;         // obs_dim -> 256 -> 128, ReLU after each
   LstmCell lstm_;
   Eigen::MatrixXf pe_;  // (d, t_max): column p is pe[p]
   std::vector<StreamingEncoderLayer> layers_;

@@ -218,7 +218,7 @@ void PolicyBatch::rebuildAttention(int stream) noexcept {
   const Eigen::Index base = static_cast<Eigen::Index>(stream) * cl;
   for (int j = 0; j < k; ++j) ctx_x_.col(j) = history_.col(base + (p - k + j) % cl);
 
-  // The step's maths on k columns: normalise (369, k), encoder -> e (128, k), + pe
+  // The step's maths on k columns: normalise (obs_dim, k), encoder -> e (128, k), + pe
   auto x = ctx_x_.leftCols(k);
   x.array() = ((x.array().colwise() - obs_mean_.array()).colwise() / obs_std_.array())
                   .max(-c.obs_clip)
@@ -248,13 +248,13 @@ void PolicyBatch::compute(const float* obs, PolicyOutput* out) noexcept {
   const ModelConfig& c = config_;
   const int n = num_streams_;
 
-  // x = clamp((obs - mean) / std, -clip, clip): (369, N)
+  // x = clamp((obs - mean) / std, -clip, clip): (obs_dim, N)
   const Eigen::Map<const Eigen::MatrixXf> raw(obs, c.obs_dim, n);
   x_.array() = ((raw.array().colwise() - obs_mean_.array()).colwise() / obs_std_.array())
                    .max(-c.obs_clip)
                    .min(c.obs_clip);
 
-  // Encoder: (256, 369) x (369, N) -> ReLU -> (128, 256) x (256, N) -> ReLU = e_t
+  // Encoder: (256, obs_dim) x (obs_dim, N) -> ReLU -> (128, 256) x (256, N) -> ReLU = e_t
   for (size_t i = 0; i < encoder_.size(); ++i) {
     encoder_[i].forward(i == 0 ? x_ : enc_[i - 1], enc_[i]);
     enc_[i] = enc_[i].cwiseMax(0.0f);

@@ -20,7 +20,7 @@ if(NOT LCM_GEN_PY)
   message(FATAL_ERROR "lcm-gen of the lcm wheel not found beside ${PYTHON_EXECUTABLE}: run scripts/setup.sh")
 endif()
 
-set(LCM_TYPES signed_envelope rollout_chunk policy_announce policy_blob_piece)
+set(LCM_TYPES signed_envelope rollout_chunk policy_announce policy_blob_piece producer_status)
 set(_lcm_cpp_dir "${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION}")
 set(_lcm_py_dir "${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}")
 # One lcm-gen call per language for all types: lcm-gen rewrites the package __init__.py, so
@@ -42,7 +42,8 @@ add_custom_command(
 add_custom_target(uav_nav_msgs_lcm ALL DEPENDS ${_lcm_outputs})
 
 # ---- uav_nav_lcm: producer side of the LCM protocol (docs/lcm_protocol.md) -------------------
-# HMAC envelopes (OpenSSL), ChunkWriter, announce receiver; no ROS headers.
+# HMAC envelopes (OpenSSL), sealed publishing, ChunkWriter, announce receiver, status reporter;
+# no ROS headers.
 find_package(OpenSSL REQUIRED)
 find_library(LCM_LIBRARY lcm)
 if(NOT LCM_LIBRARY)
@@ -50,7 +51,8 @@ if(NOT LCM_LIBRARY)
 endif()
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-add_library(uav_nav_lcm src/envelope.cpp src/chunk_writer.cpp src/announce_receiver.cpp)
+add_library(uav_nav_lcm src/envelope.cpp src/sealed_publisher.cpp src/chunk_writer.cpp src/announce_receiver.cpp
+  src/producer_status.cpp)
 target_include_directories(uav_nav_lcm PUBLIC include "${_lcm_cpp_dir}")
 target_compile_options(uav_nav_lcm PRIVATE -Wall -Wextra)
 target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto)
@@ -62,7 +64,7 @@ target_link_libraries(lcm_interop_probe uav_nav_lcm)
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_uav_nav_lcm test/test_main.cpp test/test_envelope.cpp test/test_chunk_writer.cpp
-    test/test_announce_receiver.cpp)
+    test/test_announce_receiver.cpp test/test_producer_status.cpp)
   if(TARGET test_uav_nav_lcm)
     target_compile_options(test_uav_nav_lcm PRIVATE -Wall -Wextra)
     target_link_libraries(test_uav_nav_lcm uav_nav_lcm)

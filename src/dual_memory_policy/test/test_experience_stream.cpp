@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -26,8 +27,11 @@ struct Sent {
 
 struct Harness {
   std::vector<Sent> sent;
-  ExperienceStream stream{100, 4242, [this](const uavnav::rollout_chunk& c, int64_t session) {
-                            sent.push_back({c, session});
+  std::vector<std::pair<uavnav::producer_status, int64_t>> statuses;
+  ExperienceStream stream{100, 4242,
+                          [this](const uavnav::rollout_chunk& c, int64_t session) { sent.push_back({c, session}); },
+                          [this](const uavnav::producer_status& m, int64_t session) {
+                            statuses.emplace_back(m, session);
                           }};
   uint32_t episode_id = 2;
 
@@ -185,6 +189,41 @@ TEST(ExperienceStream, test_quota_stops_acting_flushes_once_and_a_larger_quota_r
   ASSERT_EQ(h.sent.size(), 2u);
   EXPECT_EQ(h.sent[1].chunk.first_step, 3);
   EXPECT_EQ(h.sent[1].chunk.memory_start, 0);
+}
+
+TEST(ExperienceStream, test_used_quota_is_reported_at_once_repeated_after_its_period_and_not_while_acting) {
+  Harness h;
+  h.stream.onPolicyAdopted({5, 2, 3}, kLstm);
+  h.run(0, 3, 2);
+  EXPECT_FALSE(h.stream.waiting().has_value());  // the last step still waits for its outcome
+  EXPECT_TRUE(h.statuses.empty());
+  const StepOutcome o3 = h.outcome(3);
+  h.stream.observe(&o3);
+  EXPECT_FALSE(h.stream.mayAct());
+  ASSERT_EQ(h.statuses.size(), 1u);
+  const auto& [m, session] = h.statuses[0];
+  EXPECT_EQ(session, 5);
+  EXPECT_EQ(m.producer_id, 100);
+  EXPECT_EQ(m.run_id, 4242);
+  EXPECT_EQ(m.policy_version, 2);
+  EXPECT_EQ(m.quota, 3);
+  EXPECT_EQ(m.steps, 3);
+  ASSERT_EQ(h.sent.size(), 1u);
+  EXPECT_EQ(m.last_sequence, h.sent[0].chunk.sequence);  // the chunk with those steps went first
+  const auto t0 = uav_nav_lcm::StatusReporter::Clock::now();
+  h.stream.reportStatus(t0);
+  EXPECT_EQ(h.statuses.size(), 1u);
+  h.stream.reportStatus(t0 + std::chrono::seconds(1));  // a lost status is sent again
+  EXPECT_EQ(h.statuses.size(), 2u);
+  uav_nav_lcm::AnnounceInfo more;
+  more.session_id = 5;
+  more.version = 2;
+  more.quota = 5;
+  h.stream.onAnnounce(more);  // topped up: acting again, nothing to report
+  EXPECT_FALSE(h.stream.waiting().has_value());
+  h.stream.reportStatus(t0 + std::chrono::seconds(5));
+  EXPECT_EQ(h.statuses.size(), 2u);
+  EXPECT_EQ(h.stream.statusesSent(), 2);
 }
 
 TEST(ExperienceStream, test_new_version_mid_episode_continues_it_with_memory_start_and_new_session) {

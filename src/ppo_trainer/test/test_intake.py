@@ -105,3 +105,51 @@ def test_handle_never_raises_on_random_bytes():
         intake.handle("C", rng.bytes(n))
     assert intake.counters().unattributed.decode_failures == 7
     assert intake.queued() == 0
+
+
+def test_a_burst_beyond_lcm_default_queue_waits_for_a_busy_intake_thread():
+    """LCM's receive thread queues at most 30 messages per subscription by default and drops
+    the rest silently; a burst of chunks arriving while the intake thread is busy (here: not
+    started) must wait in the queue instead."""
+    channel = codec.rollout_channel(unique_prefix("burst"))
+    intake = LcmIntake(URL, KEY, channel, SESSION)  # subscribed, but nobody handles yet
+    pub = lcm.LCM(URL)
+    try:
+        for seq in range(100):
+            pub.publish(channel, sealed(channel, make_chunk(sequence=seq, first_step=32 * seq)))
+        time.sleep(0.5)
+        intake.start()
+        assert wait_for(lambda: intake.queued() == 100, 20.0), intake.counters()
+        assert intake.counters().producers[1].lost == 0
+    finally:
+        intake.stop()
+
+
+def test_statuses_come_through_their_channel_newest_per_producer_and_are_taken_once():
+    prefix = unique_prefix("status")
+    channel, status_ch = codec.rollout_channel(prefix), codec.status_channel(prefix)
+    intake = LcmIntake(URL, KEY, channel, SESSION, status_channel=status_ch)
+    intake.start()
+    pub = lcm.LCM(URL)
+
+    def status(pid, steps, session=SESSION):
+        st = codec.Status(producer_id=pid, run_id=1, policy_version=0, quota=64, steps=steps, last_sequence=1)
+        return codec.seal(KEY, status_ch, session, codec.encode_status(st))
+    try:
+        pub.publish(channel, sealed(channel, make_chunk(sequence=0, first_step=0)))
+        pub.publish(channel, sealed(channel, make_chunk(sequence=1, first_step=32)))
+        pub.publish(status_ch, status(1, 60))
+        pub.publish(status_ch, status(1, 64))  # a newer wait of the same producer
+        pub.publish(status_ch, status(2, 64, session=SESSION + 1))  # another trainer's session
+        pub.publish(status_ch, sealed(status_ch, make_chunk(sequence=2)))  # a chunk on the status channel
+        assert wait_for(lambda: intake.handled >= 6)
+        # Statuses first, then the queue: the chunks a status speaks of are in it already.
+        taken = intake.take_statuses()
+        assert [(st.producer_id, st.steps) for st in taken] == [(1, 64)]
+        assert [c.sequence for c, _ in intake.drain(0)] == [0, 1]
+        assert intake.take_statuses() == []
+        k = intake.counters()
+        assert k.producers[1].statuses == 2 and k.producers[1].received == 2
+        assert k.unattributed.wrong_session == 1 and k.unattributed.decode_failures == 1
+    finally:
+        intake.stop()

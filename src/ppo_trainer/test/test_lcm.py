@@ -95,6 +95,16 @@ def test_announce_round_trip_and_quota_for_listed_and_unlisted_producers():
     assert d.quota_for(5) == 600 and d.quota_for(42) == 100
 
 
+def test_status_round_trip_and_out_of_range_fields_are_refused():
+    st = codec.Status(producer_id=3, run_id=2**40, policy_version=12, quota=1056, steps=1060, last_sequence=-1)
+    assert codec.decode_status(codec.encode_status(st)) == st
+    assert codec.status_channel("P_") == "P_STATUS"
+    with pytest.raises(codec.PayloadError, match="out of range"):
+        codec.decode_status(codec.encode_status(codec.Status(3, 1, 12, 1056, -5, 0)))
+    with pytest.raises(codec.PayloadError, match="does not decode"):
+        codec.decode_status(codec.encode_announce(codec.Announce(version=1, sha256=bytes(32), path="p")))
+
+
 def test_read_key_file_parses_hex_and_rejects_short_keys(tmp_path):
     good = tmp_path / "k"
     good.write_text("00112233445566778899aabbccddeeff\n0011\n")

@@ -1,5 +1,6 @@
-"""Trainer rules without sockets: when an update starts, quota grants and top-ups, the reward
-scale frozen during an update, refusing to overwrite a run."""
+"""Trainer rules without sockets: when an update starts, quota grants and top-ups (answering a
+producer's status, or after a stall), the reward scale frozen during an update, refusing to
+overwrite a run."""
 
 import numpy as np
 import pytest
@@ -23,9 +24,23 @@ def make_trainer(tmp_path, clock, **kw):
     return Trainer(cfg, use_lcm=False, clock=clock)
 
 
-def chunks_of(producer, n_chunks, version=0, episode=0, start_seq=0):
+def chunks_of(producer, n_chunks, version=0, episode=0, start_seq=0, lost=()):
+    """n_chunks consecutive 32-step chunks of one episode, without those whose index is in lost."""
     return [(make_chunk(first_step=32 * i, producer_id=producer, episode_id=episode, sequence=start_seq + i,
-                        version=version, lstm_dim=0, bootstrap=0.5), True) for i in range(n_chunks)]
+                        version=version, lstm_dim=0, bootstrap=0.5), True) for i in range(n_chunks) if i not in lost]
+
+
+def status(producer, steps, quota, version=0):
+    return codec.Status(producer_id=producer, run_id=1, policy_version=version, quota=quota, steps=steps,
+                        last_sequence=steps // 32 - 1)
+
+
+def to_version_1(tr, clock):
+    """One update with both producers in: version 1, quotas {1: 160, 2: 160}."""
+    tr.feed(chunks_of(1, 5) + chunks_of(2, 4))
+    tr.poll()
+    clock.t += 0.6
+    assert tr.poll() is not None and tr.quotas == {1: 160, 2: 160}
 
 
 def test_update_waits_for_every_listed_quota_or_the_grace_period(tmp_path):
@@ -57,7 +72,7 @@ def test_stalled_batch_tops_up_the_quota_of_waiting_producers(tmp_path):
     assert tr.announce.quotas == tr.quotas
 
 
-def test_no_top_up_without_a_waiting_producer(tmp_path):
+def test_no_top_up_without_a_known_producer(tmp_path):
     clock = Clock()
     tr = make_trainer(tmp_path, clock)
     clock.t += 60.0
@@ -93,3 +108,67 @@ def test_refuses_to_overwrite_a_run_when_resume_is_off(tmp_path):
     tr.close()
     with pytest.raises(ValueError, match="resume"):
         make_trainer(tmp_path, clock)
+
+
+def test_waiting_producers_whose_chunks_were_lost_are_topped_up_by_what_is_missing(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)  # quotas 160 each (default)
+    tr.feed(chunks_of(1, 5, lost=(2, 4)) + chunks_of(2, 5, lost=(4,)))  # 96 + 128: the last ones lost
+    tr.on_status(status(1, 160, 160))
+    assert tr.top_ups == 0  # producer 2 may still deliver the 32 missing
+    tr.on_status(status(2, 160, 160))
+    assert tr.top_ups == 1
+    # 256 - 224 = 32 missing, split over the two waiting producers, plus the margin each.
+    assert tr.quotas == {1: 160 + 16 + 32, 2: 160 + 16 + 32}
+    assert tr.announce.quotas == tr.quotas and tr._last_announce == clock.t
+    tr.feed([(make_chunk(first_step=160, producer_id=1, sequence=5, lstm_dim=0, bootstrap=0.5), True)])
+    assert tr.poll() is None  # 256 in, but producer 1 may still deliver up to 208
+    clock.t += 0.6  # the grace ends the wait
+    r = tr.poll()
+    assert r is not None and r.stats.steps == 256 and r.row["top_ups"] == 1
+
+
+def test_a_status_holding_less_than_granted_repeats_the_announce_only(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    tr.feed(chunks_of(1, 5, lost=(4,)))
+    tr.on_status(status(1, 160, 160))  # producer 2 unknown: nothing outstanding, top up 1
+    assert tr.top_ups == 1 and tr.quotas == {1: 160 + (256 - 128) + 32}
+    clock.t += 0.2
+    tr.on_status(status(1, 160, 160))  # the top-up announce was lost: the same wait again
+    assert tr.top_ups == 1 and tr.quotas == {1: 320}
+    assert tr._last_announce == clock.t
+
+
+def test_a_status_of_another_version_changes_nothing(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    to_version_1(tr, clock)
+    tr.on_status(status(1, 160, 160, version=0))
+    assert tr.top_ups == 0 and tr.quotas == {1: 160, 2: 160} and tr.waiting == {}
+
+
+def test_update_starts_at_once_when_every_listed_producer_delivered_or_waits(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    to_version_1(tr, clock)
+    tr.feed(chunks_of(1, 5, version=1, episode=1, start_seq=5)
+            + chunks_of(2, 5, version=1, episode=1, start_seq=4, lost=(2,)))  # 160 + 128
+    assert tr.poll() is None  # producer 2 has not delivered its 160: it may still be stepping
+    tr.on_status(status(2, 160, 160, version=1))
+    assert tr.top_ups == 0  # 288 >= 256: nothing is missing
+    r = tr.poll()
+    assert r is not None and r.stats.steps == 288  # no grace period needed
+
+
+def test_stall_tops_up_every_known_producer_even_if_none_reached_its_quota(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    to_version_1(tr, clock)
+    # Producer 1's last chunks and every one of producer 2's were lost, and so were the statuses.
+    tr.feed(chunks_of(1, 5, version=1, episode=1, start_seq=5, lost=(3, 4)))
+    clock.t += 5.1
+    assert tr.poll() is None
+    assert tr.stall_top_ups == 1 and tr.top_ups == 0
+    inc = (256 - 96) // 2 + 32
+    assert tr.quotas == {1: 160 + inc, 2: 160 + inc} and tr.announce.quotas == tr.quotas

@@ -105,6 +105,11 @@ std::map<std::string, Setter> setters() {
   dbl("status_period_s", &WorkerParams::status_period_s);
   s["print_stats"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.print_stats = toBool(k, v); };
   s["deterministic"] = [](WorkerParams& p, const std::string& k, const std::string& v) { p.deterministic = toBool(k, v); };
+  s["drop_fraction"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const double f = toDouble(k, v);
+    if (f < 0.0 || f >= 1.0) bad(k, v, "must be in [0, 1)");
+    p.drop_fraction = f;
+  };
 
   // Every numeric SimConfig field (uav_sim/config_fields.hpp), "vehicle/mass_kg" -> "sim.vehicle.mass_kg".
   // A setter finds its field by name in the target config; parameters are set once, at start-up.

@@ -32,6 +32,9 @@ struct WorkerParams {
   bool print_stats = false;   // a `STATS {json}` line on exit
   // Evaluation (fixed-weights mode only): act with the mean action, as DESIGN 7 evaluates.
   bool deterministic = false;
+  // Tests only: drop this fraction of the chunks before sending (seeded from seed and
+  // producer_id), to exercise the trainer's liveness under loss. 0 in any real run.
+  double drop_fraction = 0.0;
   uav_sim::SimConfig sim;
 };
 

@@ -5,13 +5,15 @@
 //   rollout_worker --weights policy.uavw --max_steps=100000 --print_stats   (fixed weights)
 //
 // SIGINT/SIGTERM stop it cleanly: every episode in flight is ended (producer truncation) and
-// sent before it exits.
+// sent before it exits. While its quota is used up it says so on <prefix>STATUS (liveness,
+// docs/lcm_protocol.md) until the trainer announces more.
 #include <atomic>
 #include <chrono>
 #include <climits>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <random>
 #include <string>
 
 #include <lcm/lcm-cpp.hpp>
@@ -21,6 +23,7 @@
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
 #include "uav_nav_lcm/envelope.hpp"
+#include "uav_nav_lcm/producer_status.hpp"
 #include "worker.hpp"
 
 namespace {
@@ -33,19 +36,26 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+struct SendCounts {
+  int64_t dropped = 0;  // by --drop_fraction
+  int64_t statuses = 0;
+};
+
 void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::RolloutWorker& w,
-                 const uav_nav_lcm::LcmChunkPublisher& pub, double elapsed_s, const char* what) {
+                 const uav_nav_lcm::LcmChunkPublisher& pub, const SendCounts& sc, double elapsed_s,
+                 const char* what) {
   const auto& s = w.stats();
   std::fprintf(stderr,
                "[rollout_worker %lld] %s: version %d, %lld steps in %.1f s (%.0f steps/s), %lld episodes "
                "(%lld goal, %lld crash, %lld out, %lld time limit), mean return %.1f, chunks %lld sent %lld "
-               "failed, quota left %lld\n",
+               "failed %lld dropped, %lld statuses, quota left %lld\n",
                static_cast<long long>(p.producer_id), what, w.policyVersion(), static_cast<long long>(s.steps),
                elapsed_s, elapsed_s > 0 ? static_cast<double>(s.steps) / elapsed_s : 0.0,
                static_cast<long long>(s.episodes), static_cast<long long>(s.goals), static_cast<long long>(s.crashes),
                static_cast<long long>(s.out_of_bounds), static_cast<long long>(s.time_limits),
                s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
                static_cast<long long>(pub.published()), static_cast<long long>(pub.failures()),
+               static_cast<long long>(sc.dropped), static_cast<long long>(sc.statuses),
                static_cast<long long>(w.quotaRemaining()));
 }
 
@@ -74,7 +84,18 @@ int main(int argc, char** argv) {
   }
   uav_nav_lcm::LcmChunkPublisher publisher(&lc, key, uav_nav_lcm::rolloutChannel(p.channel_prefix));
   const int64_t run_id = uav_nav_lcm::newRunId();
-  rollout_worker::RolloutWorker worker(p, publisher.sink(), run_id);
+  SendCounts counts;
+  std::mt19937_64 drop_rng(p.seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(p.producer_id));
+  std::bernoulli_distribution drop(p.drop_fraction);
+  rollout_worker::RolloutWorker worker(p, [&](const uavnav::rollout_chunk& c) {
+    if (p.drop_fraction > 0.0 && drop(drop_rng)) {
+      ++counts.dropped;  // its sequence number is used: the trainer sees a gap, as for a lost one
+      return;
+    }
+    publisher.publish(c);
+  }, run_id);
+  uav_nav_lcm::SealedPublisher status_out(&lc, key, uav_nav_lcm::statusChannel(p.channel_prefix));
+  uav_nav_lcm::StatusReporter reporter(p.producer_id, run_id, uav_nav_lcm::statusSink(&status_out));
   uav_nav_lcm::AnnounceReceiver receiver(key, uav_nav_lcm::policyChannel(p.channel_prefix), p.producer_id);
 
   const bool fixed = !p.weights.empty();
@@ -145,30 +166,36 @@ int main(int argc, char** argv) {
       }
     }
     if (worker.canStep()) {
+      reporter.stepping();
       worker.tick();
     } else if (!fixed) {
+      // Quota used up: say so (again each period) until the trainer announces more.
+      if (const auto wait = worker.waiting()) reporter.waiting(*wait);
+      counts.statuses = reporter.sent();
       lc.handleTimeout(20);  // wait for the next announce
     }
     if (p.status_period_s > 0 && std::chrono::duration<double>(Clock::now() - last_status).count() >= p.status_period_s) {
       last_status = Clock::now();
-      printStatus(p, worker, publisher, since(t0), "status");
+      printStatus(p, worker, publisher, counts, since(t0), "status");
     }
   }
   const double elapsed_s = since(t0);
   const int64_t steps = worker.stats().steps;
   worker.finish();
-  printStatus(p, worker, publisher, elapsed_s, "done");
+  printStatus(p, worker, publisher, counts, elapsed_s, "done");
   if (p.print_stats) {
     const auto& s = worker.stats();
     std::printf(
         "STATS {\"producer_id\": %lld, \"envs\": %d, \"steps\": %lld, \"seconds\": %.4f, \"steps_per_s\": %.2f, "
         "\"episodes\": %lld, \"goals\": %lld, \"crashes\": %lld, \"out_of_bounds\": %lld, \"time_limits\": %lld, "
-        "\"finished\": %lld, \"mean_return\": %.4f, \"chunks\": %lld, \"publish_failures\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
+        "\"finished\": %lld, \"mean_return\": %.4f, \"chunks\": %lld, \"publish_failures\": %lld, \"dropped\": %lld, "
+        "\"statuses\": %lld, \"adoptions\": %lld, \"refusals\": %lld}\n",
         static_cast<long long>(p.producer_id), p.num_envs, static_cast<long long>(steps), elapsed_s,
         elapsed_s > 0 ? static_cast<double>(steps) / elapsed_s : 0.0, static_cast<long long>(s.episodes),
         static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
         static_cast<long long>(s.time_limits), static_cast<long long>(s.finished), s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
         static_cast<long long>(s.chunks), static_cast<long long>(publisher.failures()),
+        static_cast<long long>(counts.dropped), static_cast<long long>(counts.statuses),
         static_cast<long long>(s.adoptions), static_cast<long long>(s.refusals));
     std::fflush(stdout);
   }

@@ -1,6 +1,7 @@
 #include "worker.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <stdexcept>
 
@@ -140,6 +141,17 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
 bool RolloutWorker::canStep() const { return loaded_matches_gate_ && gate_.remaining() > 0; }
 
 int64_t RolloutWorker::quotaRemaining() const { return loaded_matches_gate_ ? gate_.remaining() : 0; }
+
+std::optional<lcmp::QuotaWait> RolloutWorker::waiting() const {
+  if (!loaded_matches_gate_ || gate_.remaining() > 0) return std::nullopt;
+  lcmp::QuotaWait w;
+  w.session_id = gate_.sessionId();
+  w.version = gate_.version();
+  w.quota = static_cast<int32_t>(std::min<int64_t>(gate_.quota(), INT32_MAX));
+  w.steps = gate_.used();
+  w.last_sequence = sequence_->peek() - 1;
+  return w;
+}
 
 void RolloutWorker::buildObservations() {
   for (int i = 0; i < num_envs_; ++i) {

@@ -36,6 +36,7 @@
 #include "params.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
+#include "uav_nav_lcm/producer_status.hpp"
 #include "uav_sim/batch_simulator.hpp"
 
 namespace rollout_worker {
@@ -85,6 +86,9 @@ class RolloutWorker {
   bool canStep() const;
   // Steps still allowed with the current version (0 before the first adoption).
   int64_t quotaRemaining() const;
+  // What to report while the current version's quota is used up (every step of it sent);
+  // nullopt while the worker may step, before the first adoption and while a refused file waits.
+  std::optional<uav_nav_lcm::QuotaWait> waiting() const;
 
   // One tick of every environment; returns the steps recorded (0 if !canStep()). When the
   // tick uses up the quota, every held step is emitted.

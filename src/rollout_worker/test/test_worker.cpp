@@ -178,6 +178,31 @@ TEST(RolloutWorker, test_quota_is_used_up_to_within_one_tick_then_every_step_is_
   EXPECT_EQ(rec.steps(), w.stats().steps);
 }
 
+TEST(RolloutWorker, test_waiting_reports_the_used_quota_its_sent_steps_and_last_sequence) {
+  Recorder rec;
+  RolloutWorker w(smallParams(4), rec.sink(), 11);
+  EXPECT_FALSE(w.waiting().has_value());  // no policy yet: nothing to report
+  ASSERT_EQ(w.onAnnounce(announce("dual", 0, 101, 9)), AnnounceOutcome::kAdopted);
+  EXPECT_FALSE(w.waiting().has_value());
+  while (w.canStep()) w.tick();
+  const auto wait = w.waiting();
+  ASSERT_TRUE(wait.has_value());
+  EXPECT_EQ(wait->session_id, 9);
+  EXPECT_EQ(wait->version, 0);
+  EXPECT_EQ(wait->quota, 101);
+  EXPECT_EQ(wait->steps, w.stats().steps);
+  EXPECT_EQ(wait->steps, rec.steps());  // every step it reports was handed to the sink
+  ASSERT_FALSE(rec.chunks.empty());
+  EXPECT_EQ(wait->last_sequence, rec.chunks.back().sequence);
+  // Topped up: it steps again and reports nothing until the larger quota is used too.
+  EXPECT_EQ(w.onAnnounce(announce("dual", 0, 150, 9)), AnnounceOutcome::kIgnored);
+  EXPECT_FALSE(w.waiting().has_value());
+  while (w.canStep()) w.tick();
+  ASSERT_TRUE(w.waiting().has_value());
+  EXPECT_EQ(w.waiting()->quota, 150);
+  EXPECT_EQ(w.waiting()->steps, rec.steps());
+}
+
 TEST(RolloutWorker, test_chunks_replay_exactly_through_a_fresh_one_stream_policy) {
   Recorder rec;
   RolloutWorker w(smallParams(3, 50), rec.sink(), 11);

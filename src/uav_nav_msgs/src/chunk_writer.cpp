@@ -154,26 +154,11 @@ void ChunkWriter::emit(float bootstrap_value, EndReason reason) {
   chunk_.truncated.clear();
 }
 
-std::vector<uint8_t> encodeChunk(const uavnav::rollout_chunk& chunk) {
-  std::vector<uint8_t> out(static_cast<std::size_t>(chunk.getEncodedSize()));
-  if (chunk.encode(out.data(), 0, static_cast<int>(out.size())) != static_cast<int>(out.size())) {
-    throw std::runtime_error("rollout_chunk encode failed");
-  }
-  return out;
-}
-
 LcmChunkPublisher::LcmChunkPublisher(lcm::LCM* lcm, Key key, std::string channel)
-    : lcm_(lcm), key_(std::move(key)), channel_(std::move(channel)) {
-  if (lcm_ == nullptr) throw std::invalid_argument("LcmChunkPublisher: null lcm::LCM");
-}
+    : out_(lcm, std::move(key), std::move(channel)) {}
 
 void LcmChunkPublisher::publish(const uavnav::rollout_chunk& chunk) {
-  const std::vector<uint8_t> data = seal(key_, channel_, session_id_.load(), encodeChunk(chunk));
-  if (lcm_->publish(channel_, data.data(), static_cast<unsigned int>(data.size())) == 0) {
-    ++published_;
-  } else {
-    ++failures_;
-  }
+  out_.publish(session_id_.load(), encodeChunk(chunk));
 }
 
 }  // namespace uav_nav_lcm

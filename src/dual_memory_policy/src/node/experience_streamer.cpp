@@ -32,11 +32,13 @@ WeightFile loadAnnouncedWeights(const lcmp::AnnounceInfo& info, int lstm_dim) {
 
 // ---- ExperienceStream ---------------------------------------------------------------------------
 
-ExperienceStream::ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink)
+ExperienceStream::ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink,
+                                   lcmp::StatusReporter::Sink status_sink)
     : producer_id_(producer_id),
       run_id_(run_id),
       sink_(std::move(sink)),
-      sequence_(std::make_shared<lcmp::SequenceCounter>()) {
+      sequence_(std::make_shared<lcmp::SequenceCounter>()),
+      status_(producer_id, run_id, std::move(status_sink)) {
   if (!sink_) throw std::invalid_argument("ExperienceStream: empty sink");
 }
 
@@ -129,12 +131,31 @@ bool ExperienceStream::needsMemoryReset(const EpisodeInfo& episode) const {
 }
 
 bool ExperienceStream::mayAct() {
-  if (writer_ != nullptr && gate_.remaining() > 0) return true;
+  if (writer_ != nullptr && gate_.remaining() > 0) {
+    status_.stepping();
+    return true;
+  }
   if (writer_ != nullptr && !flushed_) {
     writer_->flush();
     flushed_ = true;
   }
+  reportStatus();
   return false;
+}
+
+std::optional<lcmp::QuotaWait> ExperienceStream::waiting() const {
+  if (writer_ == nullptr || gate_.remaining() > 0 || !flushed_) return std::nullopt;
+  lcmp::QuotaWait w;
+  w.session_id = announced_.session_id;
+  w.version = announced_.version;
+  w.quota = static_cast<int32_t>(gate_.quota());
+  w.steps = gate_.used();
+  w.last_sequence = sequence_->peek() - 1;
+  return w;
+}
+
+void ExperienceStream::reportStatus(lcmp::StatusReporter::Clock::time_point now) {
+  if (const auto w = waiting()) status_.waiting(*w, now);
 }
 
 void ExperienceStream::acted(const StepRecord& rec) {

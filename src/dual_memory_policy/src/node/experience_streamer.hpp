@@ -2,8 +2,9 @@
 // explore mode with the simulator in lockstep it joins each policy step with the outcome the
 // simulator reports with the next observation (the `episode` message of that stamp), streams
 // the steps as rollout_chunk messages over LCM, follows the trainer's policy_announce messages
-// and stops at the announced step quota. No ROS headers: policy_ros.cpp maps messages onto it
-// and test/test_experience_stream.cpp drives it without a master or a socket.
+// and stops at the announced step quota, saying so in a producer_status while it waits
+// (liveness, docs/lcm_protocol.md). No ROS headers: policy_ros.cpp maps messages onto it and
+// test/test_experience_stream.cpp drives it without a master or a socket.
 //
 // Threads: ExperienceStream belongs to the control thread. AnnounceFollower runs its own LCM
 // receive thread and calls back on it; its latest() and counters() may be called from any thread.
@@ -14,6 +15,7 @@
 #include "dual_memory_policy/weight_file.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
+#include "uav_nav_lcm/producer_status.hpp"
 
 #include <array>
 #include <atomic>
@@ -78,7 +80,9 @@ class ExperienceStream {
     kBroken,           // the waiting step's outcome is not this observation's: episode abandoned
   };
 
-  ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink);
+  // status_sink gets the producer_status messages (uav_nav_lcm::statusSink over LCM).
+  ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink,
+                   uav_nav_lcm::StatusReporter::Sink status_sink);
 
   // A model loaded for `announced` flies from now on, with fresh memory. Steps held for the
   // previous version are emitted first (signed with its session). Throws std::invalid_argument
@@ -93,8 +97,14 @@ class ExperienceStream {
   // with the memory as it is: the node resets its memory first, and a new episode starts here.
   bool needsMemoryReset(const EpisodeInfo& episode) const;
   // Whether the policy may act on a non-terminal observation: an announced version flies and its
-  // quota is not used up. When it says no, the held steps are emitted (bootstrap NaN) once.
+  // quota is not used up. When it says no, the held steps are emitted (bootstrap NaN) once and
+  // the wait is reported.
   bool mayAct();
+  // The quota of the flying version is used up and its steps are sent: what to report.
+  std::optional<uav_nav_lcm::QuotaWait> waiting() const;
+  // Sends the wait's status again once its period has passed (call it now and then, e.g. from a
+  // timer on the control thread: a status can be lost too).
+  void reportStatus(uav_nav_lcm::StatusReporter::Clock::time_point now = uav_nav_lcm::StatusReporter::Clock::now());
   // The policy acted on a non-terminal observation (rec.episode set): the step waits for its
   // outcome and takes one step of the quota.
   void acted(const StepRecord& rec);
@@ -109,6 +119,7 @@ class ExperienceStream {
   int64_t quotaRemaining() const { return writer_ ? gate_.remaining() : 0; }
   int32_t version() const { return announced_.version; }
   const StreamCounters& counters() const { return counters_; }
+  int64_t statusesSent() const { return status_.sent(); }
 
  private:
   struct Pending {
@@ -141,6 +152,7 @@ class ExperienceStream {
   bool awaits_bootstrap_ = false;
   float last_value_ = 0.0f;  // value of the last added step
   bool flushed_ = false;
+  uav_nav_lcm::StatusReporter status_;
   StreamCounters counters_;
 };
 

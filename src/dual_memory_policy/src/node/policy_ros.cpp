@@ -159,12 +159,14 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     if (!stream_lcm_->good()) throw std::runtime_error("cannot open LCM " + params_.lcm_url);
     chunk_pub_ = std::make_unique<uav_nav_lcm::LcmChunkPublisher>(
         stream_lcm_.get(), lcm_key_, uav_nav_lcm::rolloutChannel(params_.lcm_channel_prefix));
+    status_pub_ = std::make_unique<uav_nav_lcm::SealedPublisher>(
+        stream_lcm_.get(), lcm_key_, uav_nav_lcm::statusChannel(params_.lcm_channel_prefix));
     const int64_t run_id = uav_nav_lcm::newRunId();
     stream_ = std::make_unique<ExperienceStream>(
         params_.producer_id, run_id, [this](const uavnav::rollout_chunk& c, int64_t session) {
           chunk_pub_->setSession(session);
           chunk_pub_->publish(c);
-        });
+        }, uav_nav_lcm::statusSink(status_pub_.get()));
     if (model.announced) {
       stream_->onPolicyAdopted(*model.announced, lstm);
       requested_ = std::make_pair(model.announced->session_id, model.announced->version);
@@ -586,6 +588,7 @@ void PolicyRos::recordLatency() {
 }
 
 void PolicyRos::onWatchdog(const ros::SteadyTimerEvent&) {
+  if (stream_) stream_->reportStatus();  // repeats the quota-used status while it waits
   std::string why;
   if (!sensorsSilent(ros::Time::now(), &why)) return;
   if (!silent_) {

@@ -187,6 +187,7 @@ class PolicyRos {
   // ~stream, control thread
   std::unique_ptr<lcm::LCM> stream_lcm_;  // publishing only (the follower has its own)
   std::unique_ptr<uav_nav_lcm::LcmChunkPublisher> chunk_pub_;
+  std::unique_ptr<uav_nav_lcm::SealedPublisher> status_pub_;
   std::unique_ptr<ExperienceStream> stream_;
   sensor_msgs::LaserScan::ConstPtr withheld_scan_;
   ros::Time last_joined_stamp_;

@@ -5,6 +5,9 @@ counter (docs/lcm_protocol.md, "Counters"). Counters are per producer where the 
 known (a chunk whose tag verified and whose payload decoded); messages that fail before that
 are counted as unattributed. The trainer drains the queue between updates and gets each chunk
 with its freshness (policy lag <= max_lag) judged against the version current at drain time.
+Producer statuses ("I used my quota", docs/lcm_protocol.md "Liveness") arrive on their own
+channel through the same socket, so a status is handled after every chunk its producer sent
+before it; the newest per producer waits for `take_statuses()`.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from typing import Deque, Dict, List, Optional, Tuple
 
 import lcm
 
-from ppo_trainer.lcm_codec import Chunk, EnvelopeError, PayloadError, decode_chunk, open_envelope
+from ppo_trainer.lcm_codec import (Chunk, EnvelopeError, PayloadError, Status, decode_chunk, decode_status,
+                                   open_envelope)
 
 StreamKey = Tuple[int, int]  # (producer_id, run_id)
 
@@ -31,6 +35,7 @@ class ProducerCounters:
     duplicates: int = 0  # repeated or out-of-order sequence numbers, dropped
     stale: int = 0  # policy lag > max_lag at drain time (kept as context only)
     restarts: int = 0  # new run ids after the first
+    statuses: int = 0  # producer_status messages accepted ("quota used, waiting")
 
 
 @dataclass
@@ -59,12 +64,15 @@ class ChunkIntake:
     """Verification, decoding and sequence bookkeeping of rollout chunks, without a socket.
 
     `handle(channel, data)` is what the LCM callback calls; tests may call it directly.
+    Messages on `status_channel` (if given) are producer statuses, all others chunks.
     """
 
     def __init__(self, key: bytes, channel: str, session_id: int, obs_dim: int = 369,
-                 max_queue: int = 8192) -> None:
+                 max_queue: int = 8192, status_channel: Optional[str] = None) -> None:
         self.key = key
         self.channel = channel
+        self.status_channel = status_channel
+        self._statuses: Dict[int, Status] = {}
         self.session_id = session_id
         self.obs_dim = obs_dim
         self.max_queue = max_queue
@@ -88,7 +96,8 @@ class ChunkIntake:
                 self._counters.unattributed.decode_failures += 1
                 self._counters.unattributed.last_error = f"unexpected: {e!r}"
 
-    def _handle(self, channel: str, data: bytes) -> None:
+    def _open(self, channel: str, data: bytes) -> Optional[bytes]:
+        """The payload of a message of our session with a valid tag, else None (counted)."""
         un = self._counters.unattributed
         try:
             session, payload = open_envelope(self.key, channel, data)
@@ -99,11 +108,30 @@ class ChunkIntake:
                 else:
                     un.decode_failures += 1
                 un.last_error = str(e)
-            return
+            return None
         if session != self.session_id:
             with self._lock:
                 un.wrong_session += 1
                 un.last_error = f"session {session}, ours is {self.session_id}"
+            return None
+        return payload
+
+    def _handle(self, channel: str, data: bytes) -> None:
+        payload = self._open(channel, data)
+        if payload is None:
+            return
+        un = self._counters.unattributed
+        if channel == self.status_channel:
+            try:
+                status = decode_status(payload)
+            except PayloadError as e:
+                with self._lock:
+                    un.decode_failures += 1
+                    un.last_error = str(e)
+                return
+            with self._lock:
+                self._producer(status.producer_id).statuses += 1
+                self._statuses[status.producer_id] = status
             return
         try:
             chunk = decode_chunk(payload, self.obs_dim)
@@ -148,6 +176,14 @@ class ChunkIntake:
                 out.append((c, fresh))
         return out
 
+    def take_statuses(self) -> List[Status]:
+        """The newest status of each producer since the last call. Take them before draining:
+        every chunk a status speaks of is then in the queue already."""
+        with self._lock:
+            out = list(self._statuses.values())
+            self._statuses.clear()
+        return out
+
     def queued(self) -> int:
         with self._lock:
             return len(self._queue)
@@ -161,15 +197,22 @@ class ChunkIntake:
 
 
 class LcmIntake(ChunkIntake):
-    """ChunkIntake fed by its own LCM handle and receive thread on `channel`."""
+    """ChunkIntake fed by its own LCM handle and receive thread on `channel` (and
+    `status_channel`)."""
 
     def __init__(self, url: str, key: bytes, channel: str, session_id: int, obs_dim: int = 369,
-                 max_queue: int = 8192) -> None:
-        super().__init__(key, channel, session_id, obs_dim, max_queue)
+                 max_queue: int = 8192, status_channel: Optional[str] = None) -> None:
+        super().__init__(key, channel, session_id, obs_dim, max_queue, status_channel)
         self.url = url
         self._lc = lcm.LCM(url)
         # LCM subscribes by regular expression: the channel name must match literally.
-        self._sub = self._lc.subscribe(re.escape(channel), self.handle)
+        self._subs = [self._lc.subscribe(re.escape(c), self.handle)
+                      for c in (channel, status_channel) if c is not None]
+        # LCM's own receive thread queues at most 30 messages per subscription by default and
+        # drops the rest silently (no kernel counter sees it): a burst of chunks after an
+        # announce is larger than that while this thread is busy. Allow max_queue.
+        for sub in self._subs:
+            sub.set_queue_capacity(max_queue)
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self.handled = 0
@@ -194,10 +237,12 @@ class LcmIntake(ChunkIntake):
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
-        try:
-            self._lc.unsubscribe(self._sub)
-        except Exception:
-            pass
+        for sub in self._subs:
+            try:
+                self._lc.unsubscribe(sub)
+            except Exception:
+                pass
+        self._subs = []
 
     def __enter__(self) -> "LcmIntake":
         self.start()

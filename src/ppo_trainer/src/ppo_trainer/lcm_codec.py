@@ -1,4 +1,5 @@
-"""The LCM wire protocol of docs/lcm_protocol.md: signed envelopes, rollout chunks, announces.
+"""The LCM wire protocol of docs/lcm_protocol.md: signed envelopes, rollout chunks, announces,
+producer statuses.
 
 Everything here is pure bytes <-> dataclasses (no sockets). The envelope's HMAC-SHA256 is
 checked before the payload is decoded; a chunk's observations become one read-only numpy view
@@ -16,7 +17,7 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
-from uavnav import policy_announce, rollout_chunk, signed_envelope
+from uavnav import policy_announce, producer_status, rollout_chunk, signed_envelope
 
 SCHEMA_VERSION = 1
 TAG_BYTES = 32
@@ -58,6 +59,10 @@ def rollout_channel(prefix: str = DEFAULT_PREFIX) -> str:
 
 def policy_channel(prefix: str = DEFAULT_PREFIX) -> str:
     return prefix + "POLICY"
+
+
+def status_channel(prefix: str = DEFAULT_PREFIX) -> str:
+    return prefix + "STATUS"
 
 
 # ----- keys -----
@@ -312,3 +317,39 @@ def decode_announce(payload: bytes) -> Announce:
                     training_step=m.training_step, default_quota=m.default_quota,
                     quotas=dict(zip(m.producer_ids, m.step_quotas)),
                     blob_size=m.blob_size, blob_pieces=m.blob_pieces)
+
+
+# ----- producer status (liveness) -----
+@dataclass
+class Status:
+    """A producer that used its quota of policy_version says so (docs/lcm_protocol.md,
+    "Liveness"): it has produced and sent `steps` steps with that version, the last chunk of
+    its run numbered last_sequence (-1: none yet)."""
+    producer_id: int
+    run_id: int
+    policy_version: int
+    quota: int
+    steps: int
+    last_sequence: int
+
+
+def encode_status(st: Status) -> bytes:
+    m = producer_status()
+    m.schema_version = SCHEMA_VERSION
+    m.producer_id, m.run_id, m.policy_version = st.producer_id, st.run_id, st.policy_version
+    m.quota, m.steps, m.last_sequence = st.quota, st.steps, st.last_sequence
+    return m.encode()
+
+
+def decode_status(payload: bytes) -> Status:
+    try:
+        m = producer_status.decode(payload)
+    except Exception as e:
+        raise PayloadError(f"producer_status does not decode: {e}") from e
+    if m.schema_version != SCHEMA_VERSION:
+        raise PayloadError(f"producer_status schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    if m.policy_version < 0 or m.steps < 0 or m.last_sequence < -1:
+        raise PayloadError(f"producer_status: version {m.policy_version}, steps {m.steps}, "
+                           f"last_sequence {m.last_sequence} out of range")
+    return Status(producer_id=m.producer_id, run_id=m.run_id, policy_version=m.policy_version,
+                  quota=m.quota, steps=m.steps, last_sequence=m.last_sequence)

@@ -117,6 +117,11 @@ class SequenceCounter:
             self._next += 1
             return n
 
+    def last(self) -> int:
+        """The last number handed out, -1 before the first."""
+        with self._lock:
+            return self._next - 1
+
 
 class PyChunkWriter:
     """The rules of the C++ uav_nav_lcm::ChunkWriter: a full chunk waits for the next step's
@@ -287,16 +292,21 @@ class StreamProducer:
 
 class LcmStreamProducer:
     """StreamProducer behind the LCM protocol: waits for a verified announce, loads the weight
-    file it names (SHA-256 of the whole file checked), produces its quota, waits again."""
+    file it names (SHA-256 of the whole file checked), produces its quota, waits again, saying
+    so on the status channel every status_period_s while it waits (liveness)."""
 
     def __init__(self, url: str, prefix: str, key: bytes, producer_id: int, n_envs: int = 1,
                  seed: int = 0, run_id: Optional[int] = None, env_config: Optional[ToyCorridorConfig] = None,
-                 pace_s: float = 0.0) -> None:
+                 pace_s: float = 0.0, status_period_s: float = 0.5) -> None:
         import lcm
         self.key = key
         self.lc = lcm.LCM(url)
         self.rollout_channel = codec.rollout_channel(prefix)
         self.policy_channel = codec.policy_channel(prefix)
+        self.status_channel = codec.status_channel(prefix)
+        self.status_period_s = status_period_s
+        self.statuses_sent = 0
+        self._last_status: Optional[Tuple[float, codec.Status]] = None
         self.producer_id = producer_id
         self.run_id = run_id if run_id is not None else int.from_bytes(os.urandom(7), "big")
         self.n_envs, self.seed, self.env_config = n_envs, seed, env_config
@@ -355,9 +365,26 @@ class LcmStreamProducer:
                 self._pending = None
                 self._adopt(session, a)
             if self._can_step():
+                self._last_status = None
                 self.quota_used += self.producer.step_all()
                 if not self._can_step():
                     self.producer.flush()
+            elif self.producer is not None and self.announce is not None:
+                self._report_wait()
+
+    def _report_wait(self) -> None:
+        """The quota is used up: a status now if it is new, else once per status_period_s."""
+        st = codec.Status(producer_id=self.producer_id, run_id=self.run_id, policy_version=self.announce.version,
+                          quota=self.announce.quota_for(self.producer_id), steps=self.quota_used,
+                          last_sequence=self.producer.sequence.last())
+        now = time.monotonic()
+        if self._last_status is not None and self._last_status[1] == st \
+                and now - self._last_status[0] < self.status_period_s:
+            return
+        self.lc.publish(self.status_channel, codec.seal(self.key, self.status_channel, self.session,
+                                                        codec.encode_status(st)))
+        self._last_status = (now, st)
+        self.statuses_sent += 1
 
     def _can_step(self) -> bool:
         return (self.producer is not None and self.announce is not None

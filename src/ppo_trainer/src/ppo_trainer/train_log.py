@@ -21,7 +21,7 @@ UPDATE_COLUMNS: List[str] = [
     "explained_variance", "gate_mean", "grad_norm", "max_log_prob_diff", "max_value_diff",
     "reward_std", "max_lag", "producers", "received", "lost", "duplicates", "stale", "bad_tag",
     "decode_failures", "wrong_session", "overflow", "context_gaps", "episode_gaps", "restarts",
-    "timeouts",
+    "timeouts", "lost_by_producer", "statuses", "top_ups", "stall_top_ups",
 ]
 EPISODE_COLUMNS: List[str] = [
     "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",

@@ -2,12 +2,21 @@
 
 `Trainer.poll()` is one turn of the loop (the rospy node calls it, or `run()` loops over it
 with a tqdm bar): drain the intake, assemble segments, and once `steps_per_update` fresh steps
-of the current policy version are in (and every producer has delivered its quota, or a short
-grace has passed), update, export the next version atomically, announce it with each
-producer's step quota, and checkpoint every `checkpoint_every` updates. Chunks may also be fed
-directly with `feed()` (no LCM), which is how the offline tests drive it.
+of the current policy version are in (and every producer has delivered its quota or said it
+waits, or a short grace has passed), update, export the next version atomically, announce it
+with each producer's step quota, and checkpoint every `checkpoint_every` updates. Chunks may
+also be fed directly with `feed()` (no LCM), statuses with `on_status()`, which is how the
+offline tests drive it.
+
+Liveness (docs/lcm_protocol.md): chunks get lost, so a producer that used its quota says so
+(a producer_status); while the batch is short the trainer tops that producer's quota up by
+what is missing. If nothing fresh arrives for `stall_timeout_s` (statuses lost too, a producer
+died) every producer known for the version is topped up. Loss never stops a run.
 
     python -m ppo_trainer.trainer --config src/ppo_trainer/config/trainer.yaml [--out DIR]
+
+SIGINT and SIGTERM stop it after the update in progress: it checkpoints, closes its logs and
+exits 0 (a second signal interrupts at once, keeping the last checkpoint).
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ import hashlib
 import math
 import os
 import re
+import signal
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Tuple
@@ -29,7 +39,7 @@ import yaml
 from ppo_trainer import checkpoint as ckpt
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
-from ppo_trainer.lcm_codec import Announce, Chunk
+from ppo_trainer.lcm_codec import Announce, Chunk, Status
 from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
 from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
@@ -152,12 +162,17 @@ class Trainer:
             key = codec.read_key_file(cfg.key_file)
             self._key = key
             self.intake = LcmIntake(cfg.lcm_url, key, codec.rollout_channel(cfg.channel_prefix),
-                                    self.session_id, self.model.config.obs_dim, cfg.max_queue)
+                                    self.session_id, self.model.config.obs_dim, cfg.max_queue,
+                                    codec.status_channel(cfg.channel_prefix))
             self._lc_pub = lcm.LCM(cfg.lcm_url)
         self.policy_channel = codec.policy_channel(cfg.channel_prefix)
         self.quotas: Dict[int, int] = {}
         self.default_quota = math.ceil(cfg.steps_per_update / max(1, cfg.expected_producers)) + cfg.quota_margin
         self.delivered: Dict[int, int] = {}
+        # The newest status of each producer that waits at this version's quota.
+        self.waiting: Dict[int, Status] = {}
+        self.top_ups = 0  # quota raises answering a status
+        self.stall_top_ups = 0  # quota raises after stall_timeout_s without progress
         self.announce: Optional[Announce] = None
         self._last_announce = -math.inf
         self._last_progress = clock()
@@ -222,26 +237,62 @@ class Trainer:
 
     def _grant_quotas(self) -> None:
         """Quotas for the next version: split steps_per_update over the producers that
-        delivered this version (newcomers get the same as default)."""
-        active = sorted(p for p, n in self.delivered.items() if n > 0)
+        delivered this version or said they wait (newcomers get the same as default)."""
+        active = sorted(set(p for p, n in self.delivered.items() if n > 0) | set(self.waiting))
         n = len(active) if active else max(1, self.cfg.expected_producers)
         per = math.ceil(self.cfg.steps_per_update / n) + self.cfg.quota_margin
         self.quotas = {p: per for p in active}
         self.default_quota = per
         self.delivered = {}
+        self.waiting = {}
 
-    def _top_up(self, deficit: int) -> bool:
-        """Nothing arrived for stall_timeout_s, the batch is short (a producer died or data was
-        lost) and some producer has used its quota (it is waiting): raise the quotas of the
-        producers that delivered this version and announce again. Returns whether it did."""
-        waiting = [p for p, n in self.delivered.items() if n >= self.quotas.get(p, self.default_quota)]
-        if not waiting:
-            return False
-        inc = math.ceil(deficit / len(waiting)) + self.cfg.quota_margin
-        for p in self.delivered:
-            self.quotas[p] = self.quotas.get(p, self.default_quota) + inc
+    def quota_of(self, producer_id: int) -> int:
+        return self.quotas.get(producer_id, self.default_quota)
+
+    def _is_waiting(self, producer_id: int) -> bool:
+        st = self.waiting.get(producer_id)
+        return st is not None and st.steps >= self.quota_of(producer_id)
+
+    def _deficit(self) -> int:
+        return self.cfg.steps_per_update - self.segments.fresh_steps(self.version - self.cfg.max_lag)
+
+    def on_status(self, st: Status) -> None:
+        """A producer says it used its quota of st.policy_version. If it holds less than we
+        granted, our announce did not reach it: announce again. If the batch is short by more
+        than the producers still stepping will deliver, raise the quotas of the waiting ones by
+        the rest (plus the margin) and announce."""
+        if st.policy_version != self.version:
+            return  # an older version's wait: the current announce is on its way
+        self.waiting[st.producer_id] = st
+        if st.quota < self.quota_of(st.producer_id):
+            self._publish_announce()
+            return
+        waiting = [p for p in self.waiting if self._is_waiting(p)]
+        stepping = set(self.quotas) | set(self.delivered)
+        outstanding = sum(max(0, self.quota_of(p) - self.delivered.get(p, 0)) for p in stepping - set(waiting))
+        short = self._deficit() - outstanding
+        if short <= 0 or not waiting:
+            return
+        share = math.ceil(short / len(waiting)) + self.cfg.quota_margin
+        for p in waiting:
+            self.quotas[p] = max(self.quota_of(p), self.waiting[p].steps) + share
+        self.top_ups += 1
         self._publish_announce()
-        return True
+
+    def _stall_top_up(self, deficit: int) -> None:
+        """Nothing fresh arrived for stall_timeout_s and the batch is short (statuses were lost
+        as well, or a producer died): raise the quota of every producer known for this version
+        (granted a quota, delivered, or said it waits) by its share of the deficit plus the
+        margin, and announce again. With no producer known there is nobody to top up: the
+        repeated announce is all a newcomer needs."""
+        known = set(self.quotas) | set(self.delivered) | set(self.waiting)
+        if not known:
+            return
+        inc = math.ceil(deficit / len(known)) + self.cfg.quota_margin
+        for p in known:
+            self.quotas[p] = self.quota_of(p) + inc
+        self.stall_top_ups += 1
+        self._publish_announce()
 
     # ----- data -----
     def feed(self, items: List[Tuple[Chunk, bool]]) -> None:
@@ -269,20 +320,24 @@ class Trainer:
         now = self.clock()
         if self._reached_at is None:
             self._reached_at = now
-        all_in = bool(self.quotas) and all(self.delivered.get(p, 0) >= q for p, q in self.quotas.items())
+        all_in = bool(self.quotas) and all(self.delivered.get(p, 0) >= q or self._is_waiting(p)
+                                           for p, q in self.quotas.items())
         return all_in or now - self._reached_at >= self.cfg.quota_grace_s
 
     def poll(self) -> Optional[UpdateResult]:
         """One turn: intake -> segments -> maybe an update. Never blocks for long."""
         if self.intake is not None:
+            statuses = self.intake.take_statuses()  # first: their chunks are then all queued
             self.feed(self.intake.drain(self.version, self.cfg.max_lag))
+            for st in statuses:
+                self.on_status(st)
         if self.ready():
             return self.update()
         now = self.clock()
         if now - self._last_progress > self.cfg.stall_timeout_s:
-            deficit = self.cfg.steps_per_update - self.segments.fresh_steps(self.version - self.cfg.max_lag)
+            deficit = self._deficit()
             if deficit > 0:
-                self._top_up(deficit)
+                self._stall_top_up(deficit)
             self._last_progress = now
         if now - self._last_announce >= self.cfg.announce_period_s:
             self._publish_announce()
@@ -335,6 +390,8 @@ class Trainer:
             "bad_tag": k.unattributed.bad_tag, "decode_failures": k.unattributed.decode_failures,
             "wrong_session": k.unattributed.wrong_session, "overflow": k.unattributed.overflow,
             "context_gaps": sc.context_gaps, "episode_gaps": sc.episode_gaps, "timeouts": sc.timeouts,
+            "lost_by_producer": " ".join(f"{p}:{c.lost}" for p, c in sorted(k.producers.items())),
+            "statuses": k.total("statuses"), "top_ups": self.top_ups, "stall_top_ups": self.stall_top_ups,
         }
         row.update({f: getattr(st, f) for f in ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
                                                 "explained_variance", "gate_mean", "grad_norm",
@@ -384,6 +441,31 @@ class Trainer:
                 bar.close()
 
 
+class StopSignals:
+    """SIGINT and SIGTERM ask the loop to stop after the update in progress (`requested`); a
+    second one raises KeyboardInterrupt at once. Restores the previous handlers on exit."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested: Optional[str] = None
+        self._previous: Dict[int, Any] = {}
+
+    def _on_signal(self, signum: int, _frame: Any) -> None:
+        if self.requested is not None:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+
+    def __enter__(self) -> "StopSignals":
+        for s in self.SIGNALS:
+            self._previous[s] = signal.signal(s, self._on_signal)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, h in self._previous.items():
+            signal.signal(s, h)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--config", default=None, help="trainer YAML (src/ppo_trainer/config/trainer.yaml)")
@@ -391,32 +473,41 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--variant", default=None)
     p.add_argument("--fusion", default=None)
     p.add_argument("--steps", type=int, default=None, help="total training steps")
+    p.add_argument("--lcm-url", default=None,
+                   help="LCM URL (default: the config's lcm_url; without --config $UAVNAV_LCM_URL if set)")
     p.add_argument("--prefix", default=None, help="LCM channel prefix")
     p.add_argument("--key-file", default=None)
     p.add_argument("--max-updates", type=int, default=None)
     p.add_argument("--no-resume", action="store_true")
     args = p.parse_args(argv)
     cfg = TrainerConfig.from_yaml(args.config) if args.config else TrainerConfig()
+    if os.environ.get("UAVNAV_LCM_URL") and args.config is None:
+        cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
     for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
-                        ("total_steps", args.steps), ("channel_prefix", args.prefix), ("key_file", args.key_file)):
+                        ("total_steps", args.steps), ("lcm_url", args.lcm_url), ("channel_prefix", args.prefix),
+                        ("key_file", args.key_file)):
         if value is not None:
             setattr(cfg, name, value)
     if args.no_resume:
         cfg.resume = False
-    if os.environ.get("UAVNAV_LCM_URL") and args.config is None:
-        cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
     trainer = Trainer(cfg)
     print(f"[ppo_trainer] variant {cfg.variant} fusion {trainer.model.config.fusion}; weights -> "
           f"{os.path.abspath(trainer.weights_dir)}, checkpoint -> {os.path.abspath(trainer.checkpoint_path)}, "
           f"logs -> {os.path.abspath(trainer.log_dir)}; LCM {cfg.lcm_url} channels "
-          f"{codec.rollout_channel(cfg.channel_prefix)} / {trainer.policy_channel}; "
+          f"{codec.rollout_channel(cfg.channel_prefix)} / {trainer.policy_channel} / "
+          f"{codec.status_channel(cfg.channel_prefix)}; "
           f"{'resumed at update ' + str(trainer.update_index) if trainer.resumed else 'fresh start'}", flush=True)
-    try:
-        trainer.run(args.max_updates)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        trainer.close()
+    with StopSignals() as stop:
+        try:
+            trainer.run(args.max_updates, should_stop=lambda: stop.requested is not None)
+            if stop.requested is not None:
+                trainer.save_checkpoint()
+                print(f"[ppo_trainer] {stop.requested}: stopped at update {trainer.update_index}, "
+                      f"version {trainer.version}, {trainer.training_step} steps; checkpoint written", flush=True)
+        except KeyboardInterrupt:
+            print("[ppo_trainer] interrupted during an update; the last checkpoint stands", flush=True)
+        finally:
+            trainer.close()
     return 0
 
 

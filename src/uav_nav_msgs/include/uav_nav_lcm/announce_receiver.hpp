@@ -73,6 +73,9 @@ class QuotaGate {
   int64_t remaining() const { return has_policy_ ? quota_ - used_ : 0; }
   void consume(int64_t steps) { used_ += steps; }
   int32_t version() const { return version_; }
+  int64_t sessionId() const { return session_id_; }
+  int64_t quota() const { return quota_; }
+  int64_t used() const { return used_; }
 
  private:
   bool has_policy_ = false;

@@ -21,6 +21,7 @@
 #include <uavnav/rollout_chunk.hpp>
 
 #include "uav_nav_lcm/envelope.hpp"
+#include "uav_nav_lcm/sealed_publisher.hpp"
 
 namespace uav_nav_lcm {
 
@@ -136,19 +137,15 @@ class LcmChunkPublisher {
   void setSession(int64_t session_id) { session_id_.store(session_id); }
   void publish(const uavnav::rollout_chunk& chunk);
   ChunkWriter::Sink sink() { return [this](const uavnav::rollout_chunk& c) { publish(c); }; }
-  int64_t published() const { return published_.load(); }
-  int64_t failures() const { return failures_.load(); }
+  int64_t published() const { return out_.published(); }
+  int64_t failures() const { return out_.failures(); }
 
  private:
-  lcm::LCM* lcm_;
-  Key key_;
-  std::string channel_;
+  SealedPublisher out_;
   std::atomic<int64_t> session_id_{0};
-  std::atomic<int64_t> published_{0};
-  std::atomic<int64_t> failures_{0};
 };
 
 // Encodes a chunk (fingerprint included), as the publisher does before sealing.
-std::vector<uint8_t> encodeChunk(const uavnav::rollout_chunk& chunk);
+inline std::vector<uint8_t> encodeChunk(const uavnav::rollout_chunk& chunk) { return encodeMessage(chunk); }
 
 }  // namespace uav_nav_lcm

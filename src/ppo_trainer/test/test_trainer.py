@@ -172,3 +172,18 @@ def test_stall_tops_up_every_known_producer_even_if_none_reached_its_quota(tmp_p
     assert tr.stall_top_ups == 1 and tr.top_ups == 0
     inc = (256 - 96) // 2 + 32
     assert tr.quotas == {1: 160 + inc, 2: 160 + inc} and tr.announce.quotas == tr.quotas
+
+
+def test_when_a_top_up_brings_nothing_the_trainer_trains_on_what_it_has(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    tr.feed(chunks_of(1, 5, lost=(3, 4)) + chunks_of(2, 5, lost=(3, 4)))  # 2 x 96 = 192
+    tr.on_status(status(1, 160, 160))
+    tr.on_status(status(2, 160, 160))
+    assert tr.top_ups == 1 and tr.quotas == {1: 224, 2: 224}
+    tr.on_status(status(1, 224, 224))  # every step of the top-up lost again
+    tr.on_status(status(2, 224, 224))
+    assert tr.top_ups == 1
+    r = tr.poll()
+    assert r is not None and r.stats.steps == 192 and r.row["short_batches"] == 1
+    assert tr.quotas == {1: 160, 2: 160}  # the next version starts afresh

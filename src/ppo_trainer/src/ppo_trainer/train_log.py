@@ -22,6 +22,7 @@ UPDATE_COLUMNS: List[str] = [
     "reward_std", "max_lag", "producers", "received", "lost", "duplicates", "stale", "bad_tag",
     "decode_failures", "wrong_session", "overflow", "context_gaps", "episode_gaps", "restarts",
     "timeouts", "lost_by_producer", "statuses", "top_ups", "stall_top_ups",
+    "short_batches",
 ]
 EPISODE_COLUMNS: List[str] = [
     "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",

@@ -173,6 +173,9 @@ class Trainer:
         self.waiting: Dict[int, Status] = {}
         self.top_ups = 0  # quota raises answering a status
         self.stall_top_ups = 0  # quota raises after stall_timeout_s without progress
+        self.short_batches = 0  # updates on fewer than steps_per_update steps (a top-up brought none)
+        self._fresh_at_top_up: Optional[int] = None  # fresh steps when this version was last topped up
+        self._train_short = False
         self.announce: Optional[Announce] = None
         self._last_announce = -math.inf
         self._last_progress = clock()
@@ -245,16 +248,33 @@ class Trainer:
         self.default_quota = per
         self.delivered = {}
         self.waiting = {}
+        self._fresh_at_top_up = None
+        self._train_short = False
 
     def quota_of(self, producer_id: int) -> int:
         return self.quotas.get(producer_id, self.default_quota)
 
     def _is_waiting(self, producer_id: int) -> bool:
+        """Its newest status says it waits holding the quota we granted (not an older one). A
+        producer may stop a few steps short of its quota (a tick of N environments does not fit)."""
         st = self.waiting.get(producer_id)
-        return st is not None and st.steps >= self.quota_of(producer_id)
+        return st is not None and st.quota >= self.quota_of(producer_id)
+
+    def _fresh(self) -> int:
+        return self.segments.fresh_steps(self.version - self.cfg.max_lag)
 
     def _deficit(self) -> int:
-        return self.cfg.steps_per_update - self.segments.fresh_steps(self.version - self.cfg.max_lag)
+        return self.cfg.steps_per_update - self._fresh()
+
+    def _top_up_futile(self) -> bool:
+        """The last top-up of this version brought no fresh step (all of it lost, e.g. every
+        chunk cut by a quota): instead of topping up again, train on what is in."""
+        fresh = self._fresh()
+        if self._fresh_at_top_up is not None and fresh == self._fresh_at_top_up and fresh > 0:
+            self._train_short = True
+            return True
+        self._fresh_at_top_up = fresh
+        return False
 
     def on_status(self, st: Status) -> None:
         """A producer says it used its quota of st.policy_version. If it holds less than we
@@ -271,7 +291,7 @@ class Trainer:
         stepping = set(self.quotas) | set(self.delivered)
         outstanding = sum(max(0, self.quota_of(p) - self.delivered.get(p, 0)) for p in stepping - set(waiting))
         short = self._deficit() - outstanding
-        if short <= 0 or not waiting:
+        if short <= 0 or not waiting or self._top_up_futile():
             return
         share = math.ceil(short / len(waiting)) + self.cfg.quota_margin
         for p in waiting:
@@ -286,7 +306,7 @@ class Trainer:
         margin, and announce again. With no producer known there is nobody to top up: the
         repeated announce is all a newcomer needs."""
         known = set(self.quotas) | set(self.delivered) | set(self.waiting)
-        if not known:
+        if not known or self._top_up_futile():
             return
         inc = math.ceil(deficit / len(known)) + self.cfg.quota_margin
         for p in known:
@@ -313,7 +333,9 @@ class Trainer:
             self.log.log_episode(ep, self.update_index, self.clock() - self.t0)
 
     def ready(self) -> bool:
-        fresh = self.segments.fresh_steps(self.version - self.cfg.max_lag)
+        if self._train_short:
+            return True
+        fresh = self._fresh()
         if fresh < self.cfg.steps_per_update:
             self._reached_at = None
             return False
@@ -355,6 +377,7 @@ class Trainer:
         self.version += 1
         self.training_step += stats.steps
         self.update_index += 1
+        self.short_batches += int(self._train_short)
         self._grant_quotas()
         self._export()
         if self.update_index % self.cfg.checkpoint_every == 0:
@@ -392,6 +415,7 @@ class Trainer:
             "context_gaps": sc.context_gaps, "episode_gaps": sc.episode_gaps, "timeouts": sc.timeouts,
             "lost_by_producer": " ".join(f"{p}:{c.lost}" for p, c in sorted(k.producers.items())),
             "statuses": k.total("statuses"), "top_ups": self.top_ups, "stall_top_ups": self.stall_top_ups,
+            "short_batches": self.short_batches,
         }
         row.update({f: getattr(st, f) for f in ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
                                                 "explained_variance", "gate_mean", "grad_norm",

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `make train` (fast path): ppo_trainer (torch on one thread) fed over LCM by WORKERS
 # rollout_worker processes of ENVS simulated corridors each. Stops at STEPS training steps;
-# Ctrl-C stops everything cleanly (workers end their episodes, the trainer keeps its last
-# checkpoint). Rollout and update alternate (on-policy), so the workers and the trainer take
+# Ctrl-C (SIGINT) or SIGTERM to this script stops everything cleanly: the trainer finishes the
+# update in progress, writes its checkpoint and logs and exits 0; workers end their episodes. Rollout and update alternate (on-policy), so the workers and the trainer take
 # turns on the two cores.
 #
 # Environment (all optional):
@@ -14,6 +14,7 @@
 #   WORKER_CONFIG   worker YAML (src/rollout_worker/config/rollout_worker.yaml)
 #   WORKER_ARGS     extra worker flags, e.g. "--sim.world.obstacle_density_per_m2=0"
 #   PREFIX   LCM channel prefix (UAVNAV_<pid>_: a run of its own on a shared network)
+#   UAVNAV_LCM_URL  LCM URL of the trainer and the workers (scripts/env.sh's default)
 #   ROLLOUT_WORKER  the worker binary (catkin_ws/devel/lib/rollout_worker/rollout_worker)
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
@@ -66,7 +67,7 @@ stop_all() {
 trap stop_all INT TERM
 
 "${PYTHON}" -m ppo_trainer.trainer --config "${TRAINER_CONFIG}" --out "${RUN_DIR}" --variant "${VARIANT}" \
-  --steps "${STEPS}" --prefix "${PREFIX}" --key-file "${KEY}" \
+  --steps "${STEPS}" --lcm-url "${UAVNAV_LCM_URL}" --prefix "${PREFIX}" --key-file "${KEY}" \
   > >(tee "${RUN_DIR}/trainer.log") 2>&1 &
 trainer=$!
 pids+=("${trainer}")

@@ -120,6 +120,8 @@ class TrainLoopTest(unittest.TestCase):
         self.assertEqual(self.diag_value("stream_version"), self.diag_value("policy_version"))
         self.assertGreaterEqual(self.diag_value("stream_adoptions"), UPDATES + 1)
         self.assertGreaterEqual(self.diag_value("withheld_scans"), UPDATES)
+        # ... and said so each time (a producer_status on <prefix>STATUS: liveness under loss).
+        self.assertGreaterEqual(self.diag_value("stream_statuses"), UPDATES)
         self.assertGreaterEqual(self.diag_value("stream_steps"), UPDATES * steps_per_update)
         for key in ("stream_breaks", "chunk_publish_failures", "announced_loads_refused", "memory_gaps",
                     "unsynced_scans", "nonfinite_outputs", "announces_bad_tag"):

@@ -668,6 +668,7 @@ void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {
     addNumber(status, "stream_episodes", sc.episodes);
     addNumber(status, "stream_breaks", sc.breaks);
     addNumber(status, "stream_adoptions", sc.adoptions);
+    addNumber(status, "stream_statuses", stream_->statusesSent());
     addNumber(status, "announces_accepted", ac.accepted);
     addNumber(status, "announces_bad_tag", ac.bad_tag);
     addNumber(status, "announces_decode_failures", ac.decode_failures);

@@ -187,3 +187,19 @@ def test_when_a_top_up_brings_nothing_the_trainer_trains_on_what_it_has(tmp_path
     r = tr.poll()
     assert r is not None and r.stats.steps == 192 and r.row["short_batches"] == 1
     assert tr.quotas == {1: 160, 2: 160}  # the next version starts afresh
+
+
+def test_a_stall_top_up_that_brings_nothing_in_its_timeout_ends_in_a_short_batch(tmp_path):
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock)
+    to_version_1(tr, clock)
+    tr.feed(chunks_of(1, 5, version=1, episode=1, start_seq=5, lost=(3, 4)))  # 96; no statuses
+    clock.t += 5.1
+    assert tr.poll() is None and tr.stall_top_ups == 1
+    clock.t += 2.0
+    tr.on_status(status(1, 160, 272, version=1))  # producer 1 used its top-up: producer 2 has not
+    assert tr.poll() is None and tr.short_batches == 0
+    clock.t += 3.2  # the top-up is stall_timeout_s old and brought nothing
+    r = tr.poll()
+    assert r is not None and r.stats.steps == 96 and r.row["short_batches"] == 1
+    assert tr.stall_top_ups == 1

@@ -82,6 +82,16 @@ TEST(Params, test_deterministic_actions_only_with_fixed_weights) {
   EXPECT_EQ(p.weights, "/some/policy.uavw");
 }
 
+TEST(Params, test_drop_fraction_is_zero_by_default_and_must_lie_in_zero_to_one) {
+  EXPECT_DOUBLE_EQ(loadParams(0, nullptr).drop_fraction, 0.0);
+  const char* fifth[] = {"--drop_fraction=0.2"};
+  EXPECT_DOUBLE_EQ(loadParams(1, fifth).drop_fraction, 0.2);
+  const char* all[] = {"--drop_fraction=1"};
+  EXPECT_THROW(loadParams(1, all), std::invalid_argument);
+  const char* negative[] = {"--drop_fraction=-0.1"};
+  EXPECT_THROW(loadParams(1, negative), std::invalid_argument);
+}
+
 TEST(Params, test_yaml_syntax_error_names_the_file_and_line) {
   const std::string path = writeTemp("num_envs: 4\nsim: [unclosed\n");
   const char* argv[] = {"--config", path.c_str()};

@@ -11,7 +11,8 @@ offline tests drive it.
 Liveness (docs/lcm_protocol.md): chunks get lost, so a producer that used its quota says so
 (a producer_status); while the batch is short the trainer tops that producer's quota up by
 what is missing. If nothing fresh arrives for `stall_timeout_s` (statuses lost too, a producer
-died) every producer known for the version is topped up. Loss never stops a run.
+died) every producer known for the version is topped up. A top-up that brings nothing is not
+repeated: the trainer trains on what it has. Loss never stops a run.
 
     python -m ppo_trainer.trainer --config src/ppo_trainer/config/trainer.yaml [--out DIR]
 
@@ -30,7 +31,7 @@ import re
 import signal
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 import torch
@@ -116,6 +117,12 @@ class TrainerConfig:
                             t_max=self.t_max, action_limits=tuple(self.action_limits))
 
 
+class TopUp(NamedTuple):
+    time: float
+    fresh: int  # fresh steps of the version when it was made
+    producers: Tuple[int, ...]
+
+
 @dataclass
 class UpdateResult:
     update: int
@@ -174,7 +181,7 @@ class Trainer:
         self.top_ups = 0  # quota raises answering a status
         self.stall_top_ups = 0  # quota raises after stall_timeout_s without progress
         self.short_batches = 0  # updates on fewer than steps_per_update steps (a top-up brought none)
-        self._fresh_at_top_up: Optional[int] = None  # fresh steps when this version was last topped up
+        self._last_top_up: Optional[TopUp] = None  # of this version
         self._train_short = False
         self.announce: Optional[Announce] = None
         self._last_announce = -math.inf
@@ -248,7 +255,7 @@ class Trainer:
         self.default_quota = per
         self.delivered = {}
         self.waiting = {}
-        self._fresh_at_top_up = None
+        self._last_top_up = None
         self._train_short = False
 
     def quota_of(self, producer_id: int) -> int:
@@ -267,14 +274,23 @@ class Trainer:
         return self.cfg.steps_per_update - self._fresh()
 
     def _top_up_futile(self) -> bool:
-        """The last top-up of this version brought no fresh step (all of it lost, e.g. every
-        chunk cut by a quota): instead of topping up again, train on what is in."""
+        """The last top-up of this version brought no fresh step although its producers had
+        their chance (each of them waits again, or stall_timeout_s has passed): all of it was
+        lost (e.g. every chunk a quota cut). Rather than ask again, train on what is in."""
+        last = self._last_top_up
         fresh = self._fresh()
-        if self._fresh_at_top_up is not None and fresh == self._fresh_at_top_up and fresh > 0:
-            self._train_short = True
-            return True
-        self._fresh_at_top_up = fresh
-        return False
+        if last is None or fresh != last.fresh or fresh == 0:
+            return False
+        if not (all(self._is_waiting(p) for p in last.producers)
+                or self.clock() - last.time >= self.cfg.stall_timeout_s):
+            return False
+        self._train_short = True
+        return True
+
+    def _raise_quotas(self, new: Dict[int, int]) -> None:
+        self.quotas.update(new)
+        self._last_top_up = TopUp(self.clock(), self._fresh(), tuple(sorted(new)))
+        self._publish_announce()
 
     def on_status(self, st: Status) -> None:
         """A producer says it used its quota of st.policy_version. If it holds less than we
@@ -294,10 +310,8 @@ class Trainer:
         if short <= 0 or not waiting or self._top_up_futile():
             return
         share = math.ceil(short / len(waiting)) + self.cfg.quota_margin
-        for p in waiting:
-            self.quotas[p] = max(self.quota_of(p), self.waiting[p].steps) + share
         self.top_ups += 1
-        self._publish_announce()
+        self._raise_quotas({p: max(self.quota_of(p), self.waiting[p].steps) + share for p in waiting})
 
     def _stall_top_up(self, deficit: int) -> None:
         """Nothing fresh arrived for stall_timeout_s and the batch is short (statuses were lost
@@ -309,10 +323,8 @@ class Trainer:
         if not known or self._top_up_futile():
             return
         inc = math.ceil(deficit / len(known)) + self.cfg.quota_margin
-        for p in known:
-            self.quotas[p] = self.quota_of(p) + inc
         self.stall_top_ups += 1
-        self._publish_announce()
+        self._raise_quotas({p: self.quota_of(p) + inc for p in known})
 
     # ----- data -----
     def feed(self, items: List[Tuple[Chunk, bool]]) -> None:
@@ -353,14 +365,14 @@ class Trainer:
             self.feed(self.intake.drain(self.version, self.cfg.max_lag))
             for st in statuses:
                 self.on_status(st)
-        if self.ready():
-            return self.update()
         now = self.clock()
         if now - self._last_progress > self.cfg.stall_timeout_s:
             deficit = self._deficit()
             if deficit > 0:
                 self._stall_top_up(deficit)
             self._last_progress = now
+        if self.ready():
+            return self.update()
         if now - self._last_announce >= self.cfg.announce_period_s:
             self._publish_announce()
         return None

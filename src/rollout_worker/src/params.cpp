@@ -111,6 +111,11 @@ std::map<std::string, Setter> setters() {
     p.episodes = n;
   };
   str("episodes_csv", &WorkerParams::episodes_csv);
+  s["drop_fraction"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const double f = toDouble(k, v);
+    if (f < 0.0 || f >= 1.0) bad(k, v, "must be in [0, 1)");
+    p.drop_fraction = f;
+  };
 
   // Every numeric SimConfig field (uav_sim/config_fields.hpp), "vehicle/mass_kg" -> "sim.vehicle.mass_kg".
   // A setter finds its field by name in the target config; parameters are set once, at start-up.

@@ -38,6 +38,9 @@ struct WorkerParams {
   int64_t episodes = 0;
   // One CSV row per episode the simulator ended (docs/evaluation.md); empty = none.
   std::string episodes_csv;
+  // Tests only: drop this fraction of the chunks before sending (seeded from seed and
+  // producer_id), to exercise the trainer's liveness under loss. 0 in any real run.
+  double drop_fraction = 0.0;
   uav_sim::SimConfig sim;
 };
 

@@ -67,7 +67,7 @@ stop_all() {
 trap stop_all INT TERM
 
 "${PYTHON}" -m ppo_trainer.trainer --config "${TRAINER_CONFIG}" --out "${RUN_DIR}" --variant "${VARIANT}" \
-  --steps "${STEPS}" --lcm-url "${UAVNAV_LCM_URL}" --prefix "${PREFIX}" --key-file "${KEY}" \
+  --steps "${STEPS}" --seed "${SEED}" --lcm-url "${UAVNAV_LCM_URL}" --prefix "${PREFIX}" --key-file "${KEY}" \
   > >(tee "${RUN_DIR}/trainer.log") 2>&1 &
 trainer=$!
 pids+=("${trainer}")

@@ -13,10 +13,10 @@ steps_per_update: 2048   # rollout length
 total_steps: 3000000
 max_lag: 0               # chunks from older policy versions are stale (kept as context only)
 reward_scale: true       # running std of the discounted return, clipped to +-reward_clip
-reward_clip: 10.0
+reward_clip: 20.0        # the return std is ~65-80: a clip at 10 cut the +1000 goal to ~700 (docs/training.md)
 obs_norm: false          # inputs are already O(1) (DESIGN 4.2)
 seed: 0
-update_threads: 2        # torch + OpenBLAS threads during an update (producers wait then); 1 otherwise
+update_threads: 1        # torch + OpenBLAS threads during an update; 2 measured 6x slower with another process on the second core (docs/training.md)
 
 ppo:
   gamma: 0.99
@@ -25,13 +25,20 @@ ppo:
   seq_len: 128             # truncated BPTT length, with the stored LSTM state carried over
   seqs_per_minibatch: 4    # 4 x 128 = 512 steps per gradient step, 4 per epoch at 2048
   clip_coef: 0.2
-  ent_coef: 0.01
+  ent_coef: 0.0            # paper 0.01; with it sigma grew (docs/training.md)
   vf_coef: 0.5
   max_grad_norm: 0.5
   learning_rate: 0.0003
   adam_eps: 1.0e-5
   norm_adv: true
   clip_vloss: false
+
+# Success-gated goal-radius curriculum (docs/training.md): the goal sphere shrinks from 1 m to
+# the task's 0.3 m as training episodes succeed; evaluation always flies the full task.
+curriculum:
+  goal_radius_m: [1.0, 0.6, 0.3]
+  advance_success: 0.5
+  window_episodes: 100
 
 out_dir: runs/train
 checkpoint_every: 1

@@ -27,3 +27,4 @@ sim:
     obstacle_density_per_m2: 0.05
   reward:
     t_max_steps: 600
+    progress_time_cost: 0.5   # per step: stalling is no longer free (docs/training.md)

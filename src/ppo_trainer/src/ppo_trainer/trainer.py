@@ -551,6 +551,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                    help="LCM URL (default: the config's lcm_url; without --config $UAVNAV_LCM_URL if set)")
     p.add_argument("--prefix", default=None, help="LCM channel prefix")
     p.add_argument("--key-file", default=None)
+    p.add_argument("--seed", type=int, default=None, help="torch/numpy seed (network init, minibatches)")
     p.add_argument("--max-updates", type=int, default=None)
     p.add_argument("--no-resume", action="store_true")
     args = p.parse_args(argv)
@@ -559,7 +560,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
     for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
                         ("total_steps", args.steps), ("lcm_url", args.lcm_url), ("channel_prefix", args.prefix),
-                        ("key_file", args.key_file)):
+                        ("key_file", args.key_file), ("seed", args.seed)):
         if value is not None:
             setattr(cfg, name, value)
     if args.no_resume:

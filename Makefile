@@ -13,9 +13,11 @@ test: build
 bench: build
 	bash scripts/bench.sh
 
-EPISODES ?= 3
+# `make fly`: the shipped policy in real time (PILOT=scripted: the waypoint pilot).
+EPISODES ?= 4
+PILOT ?= policy
 fly: build
-	EPISODES=$(EPISODES) bash scripts/fly.sh
+	PILOT=$(PILOT) EPISODES=$(EPISODES) WEIGHTS="$(WEIGHTS)" bash scripts/fly.sh
 
 # Fast-path training (scripts/train.sh): trainer + WORKERS rollout workers of ENVS corridors each.
 VARIANT ?= dual
@@ -29,7 +31,7 @@ train: build
 # Evaluation (scripts/eval.sh, docs/evaluation.md): the weight file flown deterministically on
 # fixed episodes; per-episode CSV rows and a summary with 95 % bootstrap intervals.
 #   make eval WEIGHTS=FILE [SET=static|unseen|dynamic|unseen-dynamic|all] [EPISODES=50] [SEED=1] [OUT=dir]
-# EPISODES defaults to 50 here (fly's 3 is not meant).
+# EPISODES defaults to 50 here (fly's 4 is not meant).
 SET ?= all
 EVAL_EPISODES = $(if $(filter file,$(origin EPISODES)),50,$(EPISODES))
 eval:

@@ -23,8 +23,10 @@
   </include>
   <group ns="$(arg ns)">
     <node pkg="uav_sim" type="waypoint_pilot.py" name="waypoint_pilot" output="screen" required="true">
-      <param name="episodes" value="$(arg episodes)"/>
       <param name="cruise_mps" value="$(arg cruise_mps)"/>
+    </node>
+    <node pkg="uav_sim" type="episode_monitor.py" name="episode_monitor" output="screen" required="true">
+      <param name="episodes" value="$(arg episodes)"/>
     </node>
   </group>
 </launch>

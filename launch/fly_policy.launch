@@ -1,10 +1,14 @@
-<!-- The simulator in real time flown by a policy (deterministic, enabled from the start).
-     roslaunch launch/fly_policy.launch weights:=/path/to/policy.uavw [layout:=0] [seed:=1] [ns:=uav0]
-     (docs/policy_node.md shows how to export an untrained policy to try it with) -->
+<!-- The simulator in real time flown by a policy (deterministic, enabled from the start); an
+     episode monitor prints each episode's outcome and a summary, and ends the launch after
+     `episodes` episodes (0 = fly forever). `make fly` runs it with the shipped weights.
+     roslaunch launch/fly_policy.launch [weights:=/path/to/policy.uavw] [layouts:="[0,6]"] [seed:=1]
+       [episodes:=0] [ns:=uav0] -->
 <launch>
   <arg name="ns" default="uav0"/>
-  <!-- weight file to fly (docs/weight_format.md) -->
-  <arg name="weights"/>
+  <!-- weight file to fly (docs/weight_format.md); default: the shipped dual-memory policy -->
+  <arg name="weights" default="$(find dual_memory_policy)/weights/dual_gate.uavw"/>
+  <!-- episodes to fly before shutting down; 0 = forever -->
+  <arg name="episodes" default="0"/>
   <!-- layouts the episodes cycle through, e.g. "[0,1,2]"; 6..11 have moving obstacles -->
   <arg name="layout" default="0"/>
   <arg name="layouts" default="[$(arg layout)]"/>
@@ -24,4 +28,8 @@
     <arg name="mode" value="$(arg mode)"/>
     <arg name="enabled" value="true"/>
   </include>
+  <node ns="$(arg ns)" pkg="uav_sim" type="episode_monitor.py" name="episode_monitor" output="screen"
+        required="true">
+    <param name="episodes" value="$(arg episodes)"/>
+  </node>
 </launch>

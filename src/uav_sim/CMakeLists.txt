@@ -71,7 +71,7 @@ target_include_directories(bench_lockstep_client PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(bench_lockstep_client ${catkin_LIBRARIES})
 add_dependencies(bench_lockstep_client ${catkin_EXPORTED_TARGETS})
 
-catkin_install_python(PROGRAMS scripts/waypoint_pilot.py
+catkin_install_python(PROGRAMS scripts/waypoint_pilot.py scripts/episode_monitor.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

@@ -1,16 +1,15 @@
 #!/usr/bin/env python3
 """Scripted pilot for `make fly`: flies the corridor towards the episode's goal over the real
-MAVROS setpoint topic and prints each episode's outcome. A proportional pull towards a waypoint
+MAVROS setpoint topic (episode_monitor.py prints the outcomes). A proportional pull towards a waypoint
 on the way to the goal, steered through the freest gap seen by the lidar; it need not always
 succeed. Not a learning component: it exists to exercise the simulator's ROS interface.
 
-Params: ~episodes (stop after this many finished episodes; 0 = forever), ~cruise_mps (2.0).
+Params: ~cruise_mps (2.0).
 """
 import math
 import sys
-from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional
 
 import numpy as np
 import rospy
@@ -67,15 +66,10 @@ def choose_direction(cfg: PilotConfig, ranges: np.ndarray, angles: np.ndarray, g
 
 
 class WaypointPilot:
-    def __init__(self, cfg: PilotConfig, episodes: int) -> None:
+    def __init__(self, cfg: PilotConfig) -> None:
         self.cfg = cfg
-        self.episodes_wanted = episodes
-        self.finished = 0
         self.odom: Optional[Odometry] = None
-        self.positions: "OrderedDict[int, Tuple[float, float, float]]" = OrderedDict()  # by stamp
         self.goal: Optional[np.ndarray] = None
-        self.episode_id: Optional[int] = None
-        self.episode_return = 0.0
         self.previous_heading = 0.0  # direction chosen last, in odom
         self.pub = rospy.Publisher("mavros/setpoint_velocity/cmd_vel", TwistStamped, queue_size=10)
         rospy.Subscriber("mavros/local_position/odom", Odometry, self.on_odom, queue_size=10, tcp_nodelay=True)
@@ -84,38 +78,9 @@ class WaypointPilot:
 
     def on_odom(self, msg: Odometry) -> None:
         self.odom = msg
-        p = msg.pose.pose.position
-        self.positions[msg.header.stamp.to_nsec()] = (p.x, p.y, p.z)
-        while len(self.positions) > 100:
-            self.positions.popitem(last=False)
 
     def on_episode(self, msg: EpisodeStep) -> None:
-        if msg.episode_id != self.episode_id:
-            self.episode_id = msg.episode_id
-            self.episode_return = 0.0
-        self.episode_return += msg.reward
         self.goal = np.array([msg.goal.x, msg.goal.y, msg.goal.z])
-        if not (msg.terminated or msg.truncated):
-            return
-        if msg.reached_goal:
-            outcome = "success"
-        elif msg.out_of_bounds:
-            outcome = "out-of-bounds"
-        elif msg.crashed:
-            outcome = "crash"
-        else:
-            outcome = "timeout"
-        self.finished += 1
-        # rospy runs each subscription in its own thread: find the odometry of this very step.
-        p = self.positions.get(msg.header.stamp.to_nsec())
-        if p is None and self.odom is not None:
-            q = self.odom.pose.pose.position
-            p = (q.x, q.y, q.z)
-        where = f", ended at ({p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}) m" if p is not None else ""
-        print(f"episode {msg.episode_id} layout {msg.layout_id}: {outcome} after {msg.step} steps, "
-              f"return {self.episode_return:.1f}{where}", flush=True)
-        if self.episodes_wanted and self.finished >= self.episodes_wanted:
-            rospy.signal_shutdown(f"{self.finished} episodes flown")
 
     def on_scan(self, scan: LaserScan) -> None:
         if self.odom is None or self.goal is None:
@@ -157,7 +122,7 @@ class WaypointPilot:
 def main() -> int:
     rospy.init_node("waypoint_pilot")
     cfg = PilotConfig(cruise_mps=float(rospy.get_param("~cruise_mps", PilotConfig.cruise_mps)))
-    WaypointPilot(cfg, int(rospy.get_param("~episodes", 3)))
+    WaypointPilot(cfg)
     rospy.spin()
     return 0
 

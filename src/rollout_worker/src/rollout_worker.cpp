@@ -36,13 +36,8 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-struct SendCounts {
-  int64_t dropped = 0;  // by --drop_fraction
-  int64_t statuses = 0;
-};
-
 void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::RolloutWorker& w,
-                 const uav_nav_lcm::LcmChunkPublisher& pub, const SendCounts& sc, double elapsed_s,
+                 const uav_nav_lcm::LcmChunkPublisher& pub, int64_t dropped, int64_t statuses, double elapsed_s,
                  const char* what) {
   const auto& s = w.stats();
   std::fprintf(stderr,
@@ -55,7 +50,7 @@ void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::Ro
                static_cast<long long>(s.out_of_bounds), static_cast<long long>(s.time_limits),
                s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
                static_cast<long long>(pub.published()), static_cast<long long>(pub.failures()),
-               static_cast<long long>(sc.dropped), static_cast<long long>(sc.statuses),
+               static_cast<long long>(dropped), static_cast<long long>(statuses),
                static_cast<long long>(w.quotaRemaining()));
 }
 
@@ -84,12 +79,12 @@ int main(int argc, char** argv) {
   }
   uav_nav_lcm::LcmChunkPublisher publisher(&lc, key, uav_nav_lcm::rolloutChannel(p.channel_prefix));
   const int64_t run_id = uav_nav_lcm::newRunId();
-  SendCounts counts;
+  int64_t dropped = 0;  // by --drop_fraction
   std::mt19937_64 drop_rng(p.seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(p.producer_id));
   std::bernoulli_distribution drop(p.drop_fraction);
   rollout_worker::RolloutWorker worker(p, [&](const uavnav::rollout_chunk& c) {
     if (p.drop_fraction > 0.0 && drop(drop_rng)) {
-      ++counts.dropped;  // its sequence number is used: the trainer sees a gap, as for a lost one
+      ++dropped;  // its sequence number is used: the trainer sees a gap, as for a lost one
       return;
     }
     publisher.publish(c);
@@ -171,18 +166,17 @@ int main(int argc, char** argv) {
     } else if (!fixed) {
       // Quota used up: say so (again each period) until the trainer announces more.
       if (const auto wait = worker.waiting()) reporter.waiting(*wait);
-      counts.statuses = reporter.sent();
       lc.handleTimeout(20);  // wait for the next announce
     }
     if (p.status_period_s > 0 && std::chrono::duration<double>(Clock::now() - last_status).count() >= p.status_period_s) {
       last_status = Clock::now();
-      printStatus(p, worker, publisher, counts, since(t0), "status");
+      printStatus(p, worker, publisher, dropped, reporter.sent(), since(t0), "status");
     }
   }
   const double elapsed_s = since(t0);
   const int64_t steps = worker.stats().steps;
   worker.finish();
-  printStatus(p, worker, publisher, counts, elapsed_s, "done");
+  printStatus(p, worker, publisher, dropped, reporter.sent(), elapsed_s, "done");
   if (p.print_stats) {
     const auto& s = worker.stats();
     std::printf(
@@ -195,7 +189,7 @@ int main(int argc, char** argv) {
         static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
         static_cast<long long>(s.time_limits), static_cast<long long>(s.finished), s.finished > 0 ? s.return_sum / static_cast<double>(s.finished) : 0.0,
         static_cast<long long>(s.chunks), static_cast<long long>(publisher.failures()),
-        static_cast<long long>(counts.dropped), static_cast<long long>(counts.statuses),
+        static_cast<long long>(dropped), static_cast<long long>(reporter.sent()),
         static_cast<long long>(s.adoptions), static_cast<long long>(s.refusals));
     std::fflush(stdout);
   }

@@ -13,6 +13,8 @@
   <arg name="layouts" default="[$(arg layout)]"/>
   <!-- first seed of the episode sequence (>= 1) -->
   <arg name="seed" default="1"/>
+  <!-- start the next episode of the sequence when one ends (false: wait for reset_episode) -->
+  <arg name="auto_reset" default="true"/>
   <!-- parameter file (defaults = config.hpp) -->
   <arg name="config" default="$(find uav_sim)/config/uav_sim.yaml"/>
   <arg name="output" default="screen"/>
@@ -25,6 +27,7 @@
       <rosparam command="load" file="$(arg config)"/>
       <param name="mode" value="$(arg mode)"/>
       <param name="seed" value="$(arg seed)"/>
+      <param name="auto_reset" value="$(arg auto_reset)"/>
       <rosparam param="layouts" subst_value="true">$(arg layouts)</rosparam>
     </node>
   </group>

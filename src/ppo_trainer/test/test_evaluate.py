@@ -128,6 +128,9 @@ def test_bad_input_gives_one_message_a_nonzero_exit_and_overwrites_nothing(weigh
     with pytest.raises(SystemExit) as e:
         ev.main(["--weights", weights, "--set", "bogus"])
     assert e.value.code == 2 and "invalid choice: 'bogus'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        ev.main(["--weights", weights, "--seed", "0"])
+    assert e.value.code == 2 and "--seed must be >= 1" in capsys.readouterr().err
     assert ev.main(["--weights", str(tmp_path / "missing.uavw"), "--set", "static", "--out", str(out)]) == 1
     assert "cannot read weight file" in capsys.readouterr().err
     foreign = tmp_path / "notes.uavw"

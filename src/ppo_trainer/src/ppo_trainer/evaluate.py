@@ -4,12 +4,13 @@ path), which writes one CSV row per episode; this module checks the rows against
 own statistics and prints a markdown summary with 95 % bootstrap confidence intervals.
 
     python -m ppo_trainer.evaluate --weights FILE [--set static|unseen|dynamic|unseen-dynamic|all]
-        [--episodes 50] [--seed 1] [--out DIR]
+        [--episodes 50] [--seed 1] [--out DIR] [--ros]
 
 Episode j of a set flies layout layouts[j % len(layouts)] with simulator seed
 seed * 1,000,000 + j, so two weight files evaluated with the same --set/--episodes/--seed fly
 the same episodes. Output: DIR/<set>.csv per set and DIR/summary.md (also printed). Nothing in
-DIR is replaced unless every set was flown.
+DIR is replaced unless every set was flown. --ros flies the same episodes through uav_sim_node
+and policy_node (launch/eval.launch, ppo_eval_node) instead of the worker.
 """
 
 from __future__ import annotations
@@ -19,9 +20,11 @@ import csv
 import json
 import math
 import os
+import socket
 import subprocess
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -30,6 +33,8 @@ from scipy import stats as scipy_stats
 from ppo_trainer.lcm_codec import OUTCOME_NAMES
 
 SEED_STRIDE = 1_000_000  # simulator seed of episode j: seed * SEED_STRIDE + j
+# launch/ is the repository's top level (no package): src/ppo_trainer/src/ppo_trainer/ -> repo.
+EVAL_LAUNCH = str(Path(__file__).resolve().parents[4] / "launch" / "eval.launch")
 CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 10_000
 BOOTSTRAP_SEED = 0  # the resampling itself is seeded: the same CSV gives the same intervals
@@ -113,12 +118,16 @@ def sort_episodes_csv(path: str) -> None:
         f.write("\n".join([header] + lines) + "\n")
 
 
-def check_rows(rows: List[Row], plan: List[Tuple[int, int]], worker_stats: Dict[str, object]) -> None:
-    """Every planned episode exactly once, and the rows add up to the worker's own counts."""
+def check_plan(rows: List[Row], plan: List[Tuple[int, int]]) -> None:
+    """Every planned episode exactly once, in order."""
     flown = [(int(r["episode_id"]), int(r["layout"]), int(r["seed"])) for r in rows]
     expected = [(j, layout, seed) for j, (layout, seed) in enumerate(plan)]
     if flown != expected:
-        raise EvaluationError(f"the worker flew {len(rows)} episodes that are not the {len(plan)} planned ones")
+        raise EvaluationError(f"{len(rows)} episodes were flown that are not the {len(plan)} planned ones")
+
+
+def check_stats(rows: List[Row], worker_stats: Dict[str, object]) -> None:
+    """The rows add up to the worker's own counts."""
     counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
     checks = {"finished": (len(rows), worker_stats["finished"]),
               "collisions": (sum(int(r["collisions"]) for r in rows), worker_stats["collisions"]),
@@ -148,7 +157,33 @@ def run_worker(weights: str, eval_set: EvalSet, episodes: int, seed: int, csv_pa
         raise EvaluationError("rollout_worker printed no STATS line")
     sort_episodes_csv(csv_path)
     rows = read_episodes_csv(csv_path)
-    check_rows(rows, plan, json.loads(stats_lines[-1][len("STATS "):]))
+    check_plan(rows, plan)
+    check_stats(rows, json.loads(stats_lines[-1][len("STATS "):]))
+    return rows
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return int(s.getsockname()[1])
+
+
+def run_ros(weights: str, eval_set: EvalSet, episodes: int, seed: int, csv_path: str) -> List[Row]:
+    """Flies the set's episodes through uav_sim_node (lockstep) and policy_node (deterministic)
+    with launch/eval.launch on a ROS master of its own (a free port: no other experiment's
+    topics), and returns the checked rows; path metrics are empty on this path."""
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
+    cmd = ["roslaunch", "-p", str(port), EVAL_LAUNCH, f"weights:={weights}", f"csv:={csv_path}",
+           f"set:={eval_set.name}", f"episodes:={episodes}", f"seed:={seed}"]
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if not os.path.exists(csv_path):
+        out = (res.stdout + res.stderr).splitlines()
+        why = [line for line in out if "ppo_eval:" in line or ("policy_node:" in line and "refus" in line)]
+        raise EvaluationError(f"the ROS evaluation wrote no rows (roslaunch exit {res.returncode}): "
+                              + (why[-1].strip() if why else "\n".join(out[-5:])))
+    rows = read_episodes_csv(csv_path)
+    check_plan(rows, episode_plan(eval_set, episodes, seed))
     return rows
 
 
@@ -223,11 +258,13 @@ def _interval(e: Estimate, digits: int) -> str:
     return "n/a" if math.isnan(e.low) else f"[{_fmt(e.low, digits)}, {_fmt(e.high, digits)}]"
 
 
-def markdown(eval_set: EvalSet, summary: SetSummary, episodes: int, seed: int, weights: str) -> str:
+def markdown(eval_set: EvalSet, summary: SetSummary, episodes: int, seed: int, weights: str,
+             ros: bool = False) -> str:
     first, last = seed * SEED_STRIDE, seed * SEED_STRIDE + episodes - 1
+    path = "uav_sim_node + policy_node (ROS, lockstep)" if ros else "rollout_worker (fast path)"
     lines = [f"### {eval_set.name}: {eval_set.description}",
              f"{summary.episodes} episodes, simulator seeds {first}-{last}, weights `{weights}`, "
-             f"deterministic policy; 95 % percentile bootstrap intervals ({BOOTSTRAP_RESAMPLES} resamples)",
+             f"deterministic policy, {path}; 95 % percentile bootstrap intervals ({BOOTSTRAP_RESAMPLES} resamples)",
              "", "| metric | mean | 95 % CI | n |", "|---|---|---|---|"]
     for label, e in summary.metrics:
         digits = 3 if "efficiency" in label else 2
@@ -251,11 +288,14 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
                     help="environments the worker steps together (default 1: the policy node's one-stream "
                          "arithmetic; more are faster, but batched products round differently per column)")
     ap.add_argument("--config", default=None, help="rollout_worker YAML (default: the simulator's defaults)")
+    ap.add_argument("--ros", action="store_true",
+                    help="fly through uav_sim_node (lockstep) and policy_node instead (launch/eval.launch; "
+                         "no path metrics)")
     args = ap.parse_args(argv)
     if args.episodes < 1:
         ap.error("--episodes must be >= 1")
-    if not 0 <= args.seed < 2 ** 63 // SEED_STRIDE:
-        ap.error("--seed must be >= 0")
+    if not 1 <= args.seed < 2 ** 63 // SEED_STRIDE:
+        ap.error("--seed must be >= 1")
     if args.envs < 1:
         ap.error("--envs must be >= 1")
     return args
@@ -266,7 +306,7 @@ def evaluate(args: argparse.Namespace) -> str:
     weights = os.path.abspath(args.weights)
     if not os.path.isfile(weights) or not os.access(weights, os.R_OK):
         raise EvaluationError(f"cannot read weight file {args.weights}")
-    worker = find_worker()
+    worker = None if args.ros else find_worker()
     names = list(EVAL_SETS) if args.set == "all" else [args.set]
     out = args.out or os.path.join("runs", "eval", f"{os.path.splitext(os.path.basename(weights))[0]}_seed{args.seed}")
     os.makedirs(out, exist_ok=True)
@@ -275,8 +315,11 @@ def evaluate(args: argparse.Namespace) -> str:
     try:
         for name in names:
             s = EVAL_SETS[name]
-            rows = run_worker(weights, s, args.episodes, args.seed, tmp[name], args.envs, worker, args.config)
-            parts.append(markdown(s, summarise(rows), args.episodes, args.seed, args.weights))
+            if worker is None:
+                rows = run_ros(weights, s, args.episodes, args.seed, tmp[name])
+            else:
+                rows = run_worker(weights, s, args.episodes, args.seed, tmp[name], args.envs, worker, args.config)
+            parts.append(markdown(s, summarise(rows), args.episodes, args.seed, args.weights, args.ros))
         text = "\n".join(parts)
         summary_tmp = os.path.join(out, f".summary.md.{os.getpid()}.tmp")
         with open(summary_tmp, "w") as f:

@@ -13,6 +13,7 @@
 #include <climits>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -131,11 +132,15 @@ int main(int argc, char** argv) {
   if (fixed) {
     uav_nav_lcm::AnnounceInfo info;
     std::string error;
+    if (!std::ifstream(p.weights)) {
+      std::fprintf(stderr, "rollout_worker: cannot read weight file %s\n", p.weights.c_str());
+      return 1;
+    }
     try {
       info.version = static_cast<int32_t>(dual_memory_policy::WeightFile::load(p.weights).config().policy_version);
       info.sha256 = uav_nav_lcm::sha256File(p.weights);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "rollout_worker: %s\n", e.what());
+    } catch (const std::exception& e) {  // the loader's message says what, not which file
+      std::fprintf(stderr, "rollout_worker: %s: %s\n", p.weights.c_str(), e.what());
       return 1;
     }
     info.session_id = p.session_id;

@@ -32,8 +32,7 @@ constexpr char kReferenceOutputs[] = "reference.outputs";
 
 class WeightFile {
  public:
-  // Reads and fully checks a file; throws WeightFileError naming the path (unreadable file
-  // included).
+  // Reads and fully checks a file; throws WeightFileError (unreadable file included).
   static WeightFile load(const std::string& path);
   // Same checks on a file's bytes.
   static WeightFile fromBytes(const std::vector<uint8_t>& bytes);

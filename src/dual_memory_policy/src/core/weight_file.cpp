@@ -413,14 +413,7 @@ std::vector<uint8_t> readWeightFileBytes(const std::string& path) {
 
 }  // namespace
 
-WeightFile WeightFile::load(const std::string& path) {
-  const std::vector<uint8_t> bytes = readWeightFileBytes(path);  // its errors name the path
-  try {
-    return fromBytes(bytes);
-  } catch (const WeightFileError& e) {
-    fail(path + ": " + e.what());
-  }
-}
+WeightFile WeightFile::load(const std::string& path) { return fromBytes(readWeightFileBytes(path)); }
 
 WeightFile WeightFile::loadAnnounced(const std::string& path, const std::string& sha256_hex, int64_t version) {
   const std::vector<uint8_t> bytes = readWeightFileBytes(path);  // its errors name the path

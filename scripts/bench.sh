@@ -44,14 +44,24 @@ for name, torch_us in sorted(figures.items()):
                                      "value": round(ratio, 2), "unit": "ratio"}))
 PY
 
-# ---- trainer: LCM intake (sender and receiver on both cores) and the PPO update --------------------
+# ---- trainer: the PPO update on 1 and 2 threads, its phases, export, LCM intake (both cores) -------
 echo "== ${PYTHON} -m ppo_trainer.bench_trainer"
 "${PYTHON}" -m ppo_trainer.bench_trainer 2>&1 | tee -a "${LOG}"
 
-# ---- fast path (rollout_worker): rollout throughput and the 3M-step projection -------------------
+# ---- fast path (rollout_worker): rollout throughput, a real short run, the 3M-step projection ----
 echo "== rollout workers (dual, 16 envs, fixed weights): one, then two at once"
 bash "${ROOT}/src/rollout_worker/bench/bench_rollout.sh" "${DEVEL}" "${ROOT}/catkin_ws/build" 2>&1 | tee -a "${LOG}"
 if ! grep -q '"trainer.update.cycle_s"' "${LOG}"; then
-  run "${PYTHON}" -m ppo_trainer.bench_trainer --skip-intake
+  "${PYTHON}" -m ppo_trainer.bench_trainer --skip-intake 2>&1 | tee -a "${LOG}"
 fi
+REAL_UPDATES=20
+echo "== real run: make train's recipe (dual, 2 workers x 8 envs, layouts 0-5) for ${REAL_UPDATES} updates"
+REAL_DIR="$(mktemp -d)"
+trap 'rm -f "${LOG}"; rm -rf "${REAL_DIR}"' EXIT
+if ! RUN_DIR="${REAL_DIR}" VARIANT=dual STEPS=$((REAL_UPDATES * 2048)) WORKERS=2 ENVS=8 LAYOUTS=0-5 \
+    PREFIX="BENCHTRAIN$$_" bash "${ROOT}/scripts/train.sh" > "${REAL_DIR}/train.out" 2>&1; then
+  tail -n 20 "${REAL_DIR}/train.out" "${REAL_DIR}/trainer.log" >&2
+  exit 1
+fi
+"${PYTHON}" -m ppo_trainer.bench_trainer --real-run "${REAL_DIR}" 2>&1 | tee -a "${LOG}"
 "${PYTHON}" "${ROOT}/src/rollout_worker/bench/project_recipe.py" "${LOG}"

@@ -1,13 +1,18 @@
-"""Trainer benchmarks: PPO update throughput and LCM intake throughput (DESIGN 5).
+"""Trainer benchmarks: PPO update throughput, where an update's time goes, LCM intake
+throughput, and the summary of a real short training run (DESIGN 5, docs/training.md "Speed").
 
     python -m ppo_trainer.bench_trainer [--variant dual] [--skip-intake]
+    python -m ppo_trainer.bench_trainer --real-run RUN_DIR   (after scripts/train.sh)
 
 Prints human-readable lines and one `BENCH {json}` line per figure:
-trainer.update.samples_per_s (the paper's update: 2048 steps, 4 epochs, 4 x 128 minibatches,
-on one thread), the same with the alternative layouts (unpacked rows, context cached per
-update) for comparison, trainer.update.cycle_s (what producers wait per update: batch, update,
-export, checkpoint), and trainer.lcm_intake.steps_per_s / loss_fraction (a publisher
-process floods signed 32-step chunks at a fixed rate; the intake verifies and decodes them).
+trainer.update.samples_per_s (the paper's update: 2048 steps, 4 epochs, 4 x 128 minibatches, on
+the trainer's update_threads), the same on 1 and 2 compute threads and their ratio, the
+alternative layouts (unpacked rows, context cached per update) for comparison;
+trainer.update.cycle_s (what producers wait per update: batch, update, export + announce) and
+each phase of it; trainer.lcm_intake.steps_per_s / loss_fraction (a publisher process floods
+signed 32-step chunks at a fixed rate; the intake verifies and decodes them); with --real-run,
+train.real_run.* from the run's updates.csv. Every comparison is round robin within one run:
+the machine is shared, only ratios and medians of the same run mean something.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import multiprocessing as mp
 import os
 import statistics
 import time
-from typing import Dict, List
+from typing import Dict, List, Tuple
 
 import torch
 
@@ -29,10 +34,11 @@ from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, build_batch, context_length
 from ppo_trainer.segments import SegmentBuilder
 from ppo_trainer.stream_producer import StreamProducer, ToyCorridorConfig
+from ppo_trainer.threads import compute_threads, set_compute_threads
 
 
 def bench(name: str, value: float, unit: str) -> None:
-    print("BENCH " + json.dumps({"name": name, "value": round(value, 3), "unit": unit}), flush=True)
+    print("BENCH " + json.dumps({"name": name, "value": float(f"{value:.4g}"), "unit": unit}), flush=True)
 
 
 def realistic_chunks(variant: str, steps: int = 2048):
@@ -52,57 +58,122 @@ def realistic_chunks(variant: str, steps: int = 2048):
 
 def realistic_segments(variant: str, steps: int = 2048):
     model, chunks = realistic_chunks(variant, steps)
-    sb = SegmentBuilder(369, context_length(model))
+    sb = SegmentBuilder(model.config.obs_dim, context_length(model))
     for c in chunks:
         sb.add(c, c.policy_version == 1)
     return model, sb.take(1)
 
 
-def bench_cycle(variant: str, repeats: int) -> float:
-    """Seconds the trainer keeps producers waiting per update: segments -> batch -> PPO
-    update -> weight file export + announce (producers resume here) -> checkpoint -> log."""
-    import tempfile
-    from ppo_trainer.trainer import Trainer, TrainerConfig
-    _, chunks = realistic_chunks(variant)
-    times = []
-    for r in range(repeats):
-        with tempfile.TemporaryDirectory() as d:
-            tr = Trainer(TrainerConfig(variant=variant, out_dir=d, progress_bar=False, resume=False), use_lcm=False)
-            tr.version = 1
-            tr.feed([(c, c.policy_version == 1) for c in chunks])
-            t = time.perf_counter()
-            res = tr.update()
-            times.append(time.perf_counter() - t)
-            tr.close()
-    med = statistics.median(times)
-    print(f"update cycle {variant}: {res.stats.steps} steps, median {med:.2f} s over {repeats} "
-          f"(batch + update + export + checkpoint + log)", flush=True)
-    return med
+THREADS = (1, 2)
+CYCLE_PHASES = ("batch_s", "check_s", "epochs_s", "export_s")  # what producers wait for
+EPOCH_PARTS = ("context_s", "forward_s", "backward_s", "optimizer_s")
 
 
-def bench_update(variant: str, repeats: int) -> Dict[str, float]:
+def bench_update(variant: str, repeats: int) -> Dict[Tuple[str, int], float]:
+    """samples/s of PPOUpdater.update per (layout, compute threads), round robin."""
     model, segments = realistic_segments(variant)
     layouts = {"packed, context per minibatch": PPOConfig(),
                "unpacked, context per minibatch": PPOConfig(pack_sequences=False),
                "packed, context per update": PPOConfig(context_refresh="update")}
     batches = {label: build_batch(segments, model, None, cfg) for label, cfg in layouts.items()}
-    times: Dict[str, List[float]] = {label: [] for label in layouts}
+    runs = [(label, n) for label in layouts for n in THREADS]
+    times: Dict[Tuple[str, int], List[float]] = {run: [] for run in runs}
     stats = {}
-    for r in range(repeats):  # round robin, so that machine load hits every layout alike
-        for label, cfg in layouts.items():
-            up = PPOUpdater(copy.deepcopy(model), cfg, seed=r)
-            t = time.perf_counter()
-            stats[label] = up.update(batches[label], version=1)
-            times[label].append(time.perf_counter() - t)
+    for r in range(repeats):  # round robin, so that machine load hits every run alike
+        for label, n in runs:
+            up = PPOUpdater(copy.deepcopy(model), layouts[label], seed=r)
+            with compute_threads(n):
+                t = time.perf_counter()
+                stats[label, n] = up.update(batches[label], version=1)
+                times[label, n].append(time.perf_counter() - t)
     out = {}
-    for label in layouts:
-        med = statistics.median(times[label])
-        st = stats[label]
-        out[label] = st.steps / med
-        print(f"update {variant} [{label}]: {st.steps} steps in {batches[label].n_sequences} rows, "
-              f"{st.minibatches} minibatches, median {med:.2f} s over {repeats} -> {st.steps / med:.0f} "
-              f"samples/s (max |dlogp| {st.max_log_prob_diff:.1e})", flush=True)
+    for label, n in runs:
+        med = statistics.median(times[label, n])
+        st = stats[label, n]
+        out[label, n] = st.steps / med
+        print(f"update {variant} [{label}, {n} thread{'s' if n > 1 else ''}]: {st.steps} steps in "
+              f"{batches[label].n_sequences} rows, {st.minibatches} minibatches, median {med:.2f} s over "
+              f"{repeats} -> {st.steps / med:.0f} samples/s (max |dlogp| {st.max_log_prob_diff:.1e})", flush=True)
     return out
+
+
+def bench_cycle(variant: str, repeats: int) -> Dict[str, float]:
+    """Medians of a real Trainer.update(): its phases as updates.csv has them (batch, log-prob
+    check, epochs, export + announce, then the checkpoint while producers collect again) and
+    the epochs' parts. cycle_s is the sum of the phases producers wait for."""
+    import tempfile
+    from ppo_trainer.trainer import Trainer, TrainerConfig
+    _, chunks = realistic_chunks(variant)
+    rows: List[Dict[str, float]] = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as d:
+            tr = Trainer(TrainerConfig(variant=variant, out_dir=d, progress_bar=False, resume=False), use_lcm=False)
+            tr.version = 1
+            tr.feed([(c, c.policy_version == 1) for c in chunks])
+            res = tr.update()
+            tr.close()
+        row = {k: float(res.row[k]) for k in CYCLE_PHASES + ("checkpoint_s",)}
+        row.update({k: getattr(res.stats, k) for k in EPOCH_PARTS})
+        row["cycle_s"] = sum(row[k] for k in CYCLE_PHASES)
+        rows.append(row)
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    total = med["cycle_s"] + med["checkpoint_s"]
+    print(f"update cycle {variant}: {res.stats.steps} steps on {tr.cfg.update_threads} compute threads, "
+          f"medians of {repeats}:", flush=True)
+    for k in CYCLE_PHASES + ("checkpoint_s",):
+        print(f"  {k[:-2]:<12} {med[k]:6.3f} s {med[k] / total:6.1%}", flush=True)
+        if k == "epochs_s":
+            for part in EPOCH_PARTS:
+                print(f"    {part[:-2]:<10} {med[part]:6.3f} s {med[part] / total:6.1%}", flush=True)
+    print(f"  producers wait {med['cycle_s']:.3f} s (batch to announce); the checkpoint follows "
+          f"while they collect", flush=True)
+    return med
+
+
+def bench_export(variant: str, repeats: int) -> None:
+    """The weight file's reference outputs, same run: streaming replay (what parity files
+    keep) vs one full-sequence pass (what the trainer's export uses)."""
+    from ppo_trainer.model import replay_sequence, replay_stream
+    from ppo_trainer.weights import reference_inputs
+    model = PolicyNet(PolicyConfig(variant=variant)).eval()
+    x = reference_inputs(model.config)
+    forms = {"stream": replay_stream, "sequence": replay_sequence}
+    times: Dict[str, List[float]] = {k: [] for k in forms}
+    for _ in range(repeats):
+        for label, fn in forms.items():
+            t = time.perf_counter()
+            fn(model, x)
+            times[label].append(time.perf_counter() - t)
+    s, q = statistics.median(times["stream"]), statistics.median(times["sequence"])
+    print(f"export reference ({x.shape[0]} rows): streaming replay {s * 1e3:.1f} ms, full-sequence "
+          f"pass {q * 1e3:.1f} ms ({s / q:.1f}x)", flush=True)
+    bench("trainer.export.reference_stream_s", s, "s")
+    bench("trainer.export.reference_sequence_s", q, "s")
+
+
+def real_run(run_dir: str) -> None:
+    """Summary of a finished scripts/train.sh run from its logs/updates.csv. Rates start at
+    the end of the first update (workers starting and loading their first weights before it)."""
+    import csv
+    with open(os.path.join(run_dir, "logs", "updates.csv"), newline="") as f:
+        rows = [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
+    if len(rows) < 3:
+        raise SystemExit(f"bench_trainer: {run_dir} has {len(rows)} updates, need at least 3")
+    first, last, later = rows[0], rows[-1], rows[1:]
+    rate = (last["training_step"] - first["training_step"]) / (last["wall_s"] - first["wall_s"])
+    period = statistics.median(b["wall_s"] - a["wall_s"] for a, b in zip(rows, rows[1:]))
+    wait = statistics.median(sum(r[k] for k in CYCLE_PHASES) for r in later)
+    dlogp = max(r["max_log_prob_diff"] for r in rows)
+    print(f"real run {run_dir}: {len(rows)} updates, {int(last['training_step'])} steps; after the first "
+          f"{rate:.0f} steps/s, median {period:.2f} s per update = {wait:.2f} s producers wait (batch to "
+          f"announce) + {period - wait:.2f} s rollout, hand-over and checkpoint; max |dlogp| {dlogp:.1e}",
+          flush=True)
+    print("  phases (median): " + ", ".join(f"{k[:-2]} {statistics.median(r[k] for r in later):.3f} s"
+                                          for k in CYCLE_PHASES + ("checkpoint_s",)), flush=True)
+    bench("train.real_run.steps_per_s", rate, "steps/s")
+    bench("train.real_run.update_period_s", period, "s")
+    bench("train.real_run.wait_s", wait, "s")
+    bench("train.real_run.max_log_prob_diff", dlogp, "nats")
 
 
 def _flood(url: str, channel: str, key: bytes, session: int, n_chunks: int, rate_hz: float) -> None:
@@ -111,7 +182,7 @@ def _flood(url: str, channel: str, key: bytes, session: int, n_chunks: int, rate
     lc = lcm.LCM(url)
     rng = np.random.default_rng(0)
     base = codec.Chunk(producer_id=1, run_id=1, episode_id=0, sequence=0, first_step=0, memory_start=0,
-                       policy_version=0, obs=rng.uniform(0, 1, (32, 369)).astype(np.float32),
+                       policy_version=0, obs=rng.uniform(0, 1, (32, PolicyConfig().obs_dim)).astype(np.float32),
                        u=np.zeros((32, 4), np.float32), log_prob=np.zeros(32, np.float32),
                        value=np.zeros(32, np.float32), reward=np.zeros(32, np.float32),
                        reward_terms=np.zeros((32, 5), np.float32), collided=np.zeros(32, bool),
@@ -167,21 +238,35 @@ def bench_intake(steps_per_s: float, seconds: float) -> None:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--variant", default="dual")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--intake-rate", type=float, default=25000.0, help="offered steps/s")
     p.add_argument("--intake-seconds", type=float, default=4.0)
     p.add_argument("--skip-intake", action="store_true")
     p.add_argument("--intake-only", action="store_true")
+    p.add_argument("--real-run", metavar="RUN_DIR", help="summarise a finished scripts/train.sh run")
     args = p.parse_args()
-    torch.set_num_threads(1)
+    set_compute_threads(1)
+    if args.real_run:
+        real_run(args.real_run)
+        return 0
     if args.intake_only:
         bench_intake(args.intake_rate, args.intake_seconds)
         return 0
+    from ppo_trainer.trainer import TrainerConfig
+    threads = TrainerConfig().update_threads
     rates = bench_update(args.variant, args.repeats)
-    bench("trainer.update.samples_per_s", rates["packed, context per minibatch"], "steps/s")
-    bench("trainer.update.unpacked_samples_per_s", rates["unpacked, context per minibatch"], "steps/s")
-    bench("trainer.update.context_per_update_samples_per_s", rates["packed, context per update"], "steps/s")
-    bench("trainer.update.cycle_s", bench_cycle(args.variant, args.repeats), "s")
+    paper = "packed, context per minibatch"
+    bench("trainer.update.samples_per_s", rates[paper, threads], "steps/s")
+    for n in THREADS:
+        bench(f"trainer.update.samples_per_s_{n}_thread{'s' if n > 1 else ''}", rates[paper, n], "steps/s")
+    bench("trainer.update.speedup_2_threads", rates[paper, 2] / rates[paper, 1], "ratio")
+    bench("trainer.update.unpacked_samples_per_s", rates["unpacked, context per minibatch", threads], "steps/s")
+    bench("trainer.update.context_per_update_samples_per_s", rates["packed, context per update", threads], "steps/s")
+    cycle = bench_cycle(args.variant, args.repeats)
+    bench("trainer.update.cycle_s", cycle["cycle_s"], "s")
+    for k in CYCLE_PHASES + ("checkpoint_s",) + EPOCH_PARTS:
+        bench(f"trainer.update.phase.{k}", cycle[k], "s")
+    bench_export(args.variant, args.repeats)
     if not args.skip_intake:
         bench_intake(args.intake_rate, args.intake_seconds)
     return 0

@@ -104,8 +104,13 @@ class UpdateStats:
     steps: int = 0
     train_steps: int = 0
     minibatches: int = 0
-    check_s: float = 0.0  # wall clock of the log-prob check
-    epochs_s: float = 0.0  # wall clock of the epochs (context, forward, backward, Adam)
+    # wall clock: the log-prob check, the epochs, and the epochs' parts summed over minibatches
+    check_s: float = 0.0
+    epochs_s: float = 0.0
+    context_s: float = 0.0
+    forward_s: float = 0.0  # model, log-probs and loss
+    backward_s: float = 0.0
+    optimizer_s: float = 0.0  # gradient clipping and Adam
 
     def to_dict(self) -> Dict[str, float]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -403,18 +408,27 @@ class PPOUpdater:
                 if not bool(b.train.any()):
                     continue
                 idx = perm[lo:lo + cfg.seqs_per_minibatch]
-                ctx = None
+                t_ctx = time.perf_counter()
                 if context is not None:
                     ctx = TransformerContext(layer_inputs=context.layer_inputs[:, idx], starts=context.starts[idx])
+                else:
+                    ctx = encode_contexts(self.model, b)
+                t_fwd = time.perf_counter()
                 out = forward(self.model, b, ctx)
                 new_lp = log_prob(out.mean, out.log_std, b.u)
                 terms = ppo_loss(new_lp, b.old_log_prob, b.advantages, out.value, b.old_value,
                                  b.returns, out.log_std, b.train, cfg)
                 loss = terms.loss
+                t_bwd = time.perf_counter()
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
+                t_opt = time.perf_counter()
                 gn = torch.nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
                 self.optimizer.step()
+                st.context_s += t_fwd - t_ctx
+                st.forward_s += t_bwd - t_fwd
+                st.backward_s += t_opt - t_bwd
+                st.optimizer_s += time.perf_counter() - t_opt
                 sums["pg"] += float(terms.policy_loss)
                 sums["v"] += float(terms.value_loss)
                 sums["ent"] += float(terms.entropy)

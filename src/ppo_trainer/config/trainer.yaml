@@ -33,10 +33,10 @@ ppo:
   norm_adv: true
   clip_vloss: false
 
-# Success-gated goal-radius curriculum (docs/training.md): the goal sphere shrinks from 1 m to
+# Success-gated goal-radius curriculum (docs/training.md): the goal sphere shrinks from 3 m to
 # the task's 0.3 m as training episodes succeed; evaluation always flies the full task.
 curriculum:
-  goal_radius_m: [1.0, 0.6, 0.3]
+  goal_radius_m: [3.0, 2.0, 1.0, 0.6, 0.3]
   advance_success: 0.5
   window_episodes: 100
 

@@ -315,3 +315,10 @@ def test_sequence_form_reference_equals_the_stream_and_passes_the_reader(tmp_pat
     assert np.array_equal(wf.tensors[REF_OUTPUTS], seq, equal_nan=True)
     with pytest.raises(ValueError, match="reference_form"):
         encode_weight_file(model, reference_form="fast")
+
+
+def test_observation_v1_file_from_the_first_runs_is_refused_naming_both_versions():
+    # results/dual_static_1m_v471.uavw was trained on the 369-float v1 observation.
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "dual_static_1m_v471.uavw")
+    with pytest.raises(WeightFileError, match="observation version 1, this reader needs version 2"):
+        read_weight_file(path)

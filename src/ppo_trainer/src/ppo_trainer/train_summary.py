@@ -4,7 +4,8 @@
 
 The run is cut into equal windows of training steps; per window: episodes, success rate, mean
 return and progress term, collisions per episode, the split of episode endings, and the policy
-entropy at the window's last update. This is the table docs/training.md quotes for each probe.
+entropy at the window's last update, and the curriculum's goal radii during the window. This is the table
+docs/training.md quotes for each probe.
 """
 
 from __future__ import annotations
@@ -28,6 +29,16 @@ def _read(path: str) -> List[Dict[str, str]]:
 
 def _mean(xs: List[float]) -> float:
     return sum(xs) / len(xs) if xs else math.nan
+
+
+def _stages(ups: List[Dict[str, str]]) -> str:
+    """The curriculum's goal radii during a window ("-" without a curriculum)."""
+    radii: List[float] = []
+    for u in ups:  # in training order, each change once
+        r = float(u.get("goal_radius_m") or 0.0)
+        if r > 0 and (not radii or radii[-1] != r):
+            radii.append(r)
+    return " -> ".join(f"{r:g}" for r in radii) or "-"
 
 
 def summarise(run_dir: str, windows: int = 8) -> str:
@@ -56,9 +67,10 @@ def summarise(run_dir: str, windows: int = 8) -> str:
             f"{_mean([float(e['collisions']) for e in eps]):.2f}" if n else "-",
             " / ".join(str(ends[r]) for r in END_REASONS),
             f"{float(ups[-1]['entropy']):.2f}" if ups else "-",
+            _stages(ups),
         ])
     head = ["steps", "episodes", "success %", "return", "progress", "collisions/ep",
-            "goal / crashed / out / time limit", "entropy"]
+            "goal / crashed / out / time limit", "entropy", "goal radius (m)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     last = updates[-1]

@@ -36,7 +36,10 @@ class EvalPathsTest(unittest.TestCase):
             fast_rows = ev.run_worker(weights, eval_set, episodes, seed, os.path.join(tmp, "rows.csv"), envs=1,
                                       worker=ev.find_worker())
         self.assertEqual([r["outcome"] for r in ros_rows], [r["outcome"] for r in fast_rows])
-        self.assertGreaterEqual(len({r["outcome"] for r in fast_rows}), 2, "want episodes that end differently")
+        # The comparison means something only if the episodes differ: in length and end point
+        # (an untrained policy may end every one the same way, e.g. out through the back).
+        self.assertGreaterEqual(len({(r["steps"], r["end_x"]) for r in fast_rows}), 2,
+                                "want episodes that end at different steps and places")
         for ros, fast in zip(ros_rows, fast_rows):
             with self.subTest(episode=ros["episode_id"]):
                 self.assertEqual((ros["steps"], ros["collisions"]), (fast["steps"], fast["collisions"]))

@@ -9,7 +9,7 @@ Params: ~cruise_mps (2.0).
 import math
 import sys
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 import rospy

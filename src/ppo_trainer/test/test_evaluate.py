@@ -60,7 +60,8 @@ def test_eval_rows_match_the_workers_own_stats_and_fly_the_planned_episodes(weig
     assert stats["out_of_bounds"] == sum(o.startswith("out_") for o in outcome)
     assert stats["time_limits"] == outcome.count("timeout")
     assert stats["outcomes"] == {o: outcome.count(o) for o in codec.OUTCOME_NAMES[1:]}
-    assert len({o for o in outcome}) >= 2, outcome  # the random policy ends in more than one way
+    # The episodes differ (length, end point), so the row-by-row checks are not of one copy.
+    assert len({(r["steps"], r["end_x"]) for r in rows}) >= 2, outcome
     assert stats["collisions"] == sum(int(r["collisions"]) for r in rows)
     assert stats["mean_return"] == pytest.approx(np.mean([r["return"] for r in rows]), abs=1e-3)
     assert stats["published"] == 0

@@ -35,7 +35,7 @@ int publishChunks(char** argv) {
   }
   uav_nav_lcm::LcmChunkPublisher pub(&lc, key, uav_nav_lcm::rolloutChannel(prefix));
   pub.setSession(session);
-  constexpr int kObs = 369, kLstm = 128;
+  constexpr int kObs = 371, kLstm = 128;  // observation v2 (dual_memory_policy::kObsDim, a package above this one)
   uav_nav_lcm::ChunkWriter writer({producer, run, kObs, kLstm, uav_nav_lcm::kMaxChunkSteps}, pub.sink());
   writer.beginEpisode(7);
   std::vector<float> obs(kObs), h(kLstm), c(kLstm);

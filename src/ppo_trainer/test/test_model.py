@@ -222,8 +222,8 @@ def test_log_prob_and_entropy_equal_torch_normal():
 def test_log_std_is_clamped_to_bounds():
     model = PolicyNet(PolicyConfig(variant="mlp"))
     with torch.no_grad():
-        model.actor_logstd.copy_(torch.tensor([-9.0, 3.0, 0.25, -5.0]))
-    assert model.clamped_log_std().tolist() == [-5.0, 1.0, 0.25, -5.0]
+        model.actor_logstd.copy_(torch.tensor([-9.0, 3.0, -0.25, -5.0]))
+    assert model.clamped_log_std().tolist() == [-5.0, 0.0, -0.25, -5.0]  # clamp [-5, 0]
 
 
 def test_fresh_init_follows_cleanrl():
@@ -239,7 +239,7 @@ def test_fresh_init_follows_cleanrl():
     for lin in (model.encoder[0], model.encoder[2], model.proj_lstm, model.proj_trans, model.gate,
                 model.actor_mean, model.critic):
         assert float(lin.bias.abs().max()) == 0.0
-    assert float(model.actor_logstd.abs().max()) == 0.0
+    assert model.actor_logstd.tolist() == [-1.0] * 4  # log_std_init: sigma ~0.37 (docs/model.md)
     assert torch.equal(model.obs_mean, torch.zeros(371)) and torch.equal(model.obs_std, torch.ones(371))
     a, b = (layer.self_attn.in_proj_weight for layer in model.transformer.layers)
     assert not torch.equal(a, b)
@@ -262,7 +262,7 @@ def test_param_counts_match_hand_formula():
     }
     got = {config_label(c): param_count(PolicyNet(c)) for c in CONFIGS}
     assert got == expected
-    assert got["dual-gate"] == 591241
+    assert got["dual-gate"] == 591753
 
 
 def test_state_dict_names_follow_docs():

@@ -3,6 +3,8 @@
 #include <string>
 #include <vector>
 
+#include <cmath>
+
 #include <uavnav/policy_announce.hpp>
 
 #include "uav_nav_lcm/announce_receiver.hpp"
@@ -17,7 +19,7 @@ const std::string kChannel = "T_POLICY";
 
 std::vector<uint8_t> announce(int32_t version, int64_t session, int32_t default_quota,
                               std::vector<int64_t> ids, std::vector<int32_t> quotas,
-                              const Key& key = kKey) {
+                              const Key& key = kKey, int16_t stage = 0, double goal_radius_m = 0.0) {
   uavnav::policy_announce m;
   m.schema_version = 1;
   m.version = version;
@@ -30,6 +32,8 @@ std::vector<uint8_t> announce(int32_t version, int64_t session, int32_t default_
   m.step_quotas = quotas;
   m.blob_size = 0;
   m.blob_pieces = 0;
+  m.curriculum_stage = stage;
+  m.goal_radius_m = goal_radius_m;
   std::vector<uint8_t> payload(static_cast<std::size_t>(m.getEncodedSize()));
   m.encode(payload.data(), 0, static_cast<int>(payload.size()));
   return uav_nav_lcm::seal(key, kChannel, session, payload);
@@ -73,6 +77,22 @@ TEST(AnnounceReceiver, test_counts_and_ignores_bad_tag_garbage_and_older_version
   EXPECT_EQ(k.older, 1);
   EXPECT_EQ(k.accepted, 2);
   EXPECT_EQ(rx.latest()->session_id, 2);
+}
+
+TEST(AnnounceReceiver, test_curriculum_stage_is_carried_and_a_radius_out_of_range_is_refused) {
+  AnnounceReceiver rx(kKey, kChannel, 1);
+  const auto ok = announce(4, 1, 5, {}, {}, kKey, 2, 0.6);
+  const auto a = rx.handle(ok.data(), ok.size());
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->curriculum_stage, 2);
+  EXPECT_DOUBLE_EQ(a->goal_radius_m, 0.6);
+  for (const double bad : {-1.0, 6.0, std::nan("")}) {
+    const auto msg = announce(5, 1, 5, {}, {}, kKey, 1, bad);
+    std::string why;
+    EXPECT_FALSE(rx.handle(msg.data(), msg.size(), &why).has_value()) << bad;
+    EXPECT_NE(why.find("out of range"), std::string::npos) << why;
+  }
+  EXPECT_EQ(rx.latest()->version, 4);  // the refused announces changed nothing
 }
 
 TEST(QuotaGate, test_quota_counts_per_version_and_grows_only_within_a_version) {

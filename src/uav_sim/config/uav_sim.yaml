@@ -80,6 +80,7 @@ reward:                 # DESIGN 4.4
   progress_mode: 0              # 0: k(d_{t-1} - d_t); 1: potential shaping k(d_{t-1} - gamma d_t), d = 0 at terminals
   gamma: 0.99                   # progress_mode 1 only
   progress_time_cost: 0.0       # per control step, charged in the progress term
+  altitude_cost: 0.0            # per control step and metre of |z - z_goal|, in the progress term
   crash_contact_s: 0.5
   crash_tilt_rad: 1.0471975511965976       # 60 deg
   t_max_steps: 600

@@ -22,7 +22,7 @@ RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
   } else {
     r.progress = p.progress_coeff * (in.prev_goal_distance_m - in.goal_distance_m);
   }
-  r.progress -= p.progress_time_cost;
+  r.progress -= p.progress_time_cost + p.altitude_cost * in.altitude_error_m;
   return r;
 }
 

@@ -42,6 +42,9 @@ struct Simulator::Impl {
     if (!(c.reward.progress_time_cost >= 0.0) || !std::isfinite(c.reward.progress_time_cost)) {
       throw std::invalid_argument("reward.progress_time_cost must be finite and >= 0");
     }
+    if (!(c.reward.altitude_cost >= 0.0) || !std::isfinite(c.reward.altitude_cost)) {
+      throw std::invalid_argument("reward.altitude_cost must be finite and >= 0");
+    }
     if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
       throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
     }
@@ -195,6 +198,7 @@ struct Simulator::Impl {
     RewardInputs ri;
     ri.prev_goal_distance_m = prev_goal_distance_m;
     ri.goal_distance_m = (kin.position_m - episode.goal_m).norm();
+    ri.altitude_error_m = std::abs(kin.position_m.z() - episode.goal_m.z());
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
     ri.velocity_world_mps = kin.velocity_world_mps;

@@ -166,6 +166,33 @@ TEST(Episode, TimeCostIsChargedEveryStepInTheProgressTerm) {
   }
 }
 
+TEST(Episode, AltitudeCostIsChargedPerMetreOfHeightError) {
+  CustomEpisode ep = emptyCorridor();
+  SimConfig config;
+  config.reward.altitude_cost = 2.0;
+  Simulator sim(config);
+  sim.reset(ep, 45);
+  double prev_d = (sim.state().position_m - ep.goal_m).norm();
+  double max_error = 0.0;
+  for (int k = 0; k < 30; ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.0, 1.0, 0.0});  // climb away from the goal's height
+    const StepInfo& last = sim.step();
+    const Eigen::Vector3d p = sim.state().position_m;
+    const double d = (p - ep.goal_m).norm();
+    const double error = std::abs(p.z() - ep.goal_m.z());
+    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) - 2.0 * error, 1e-9);
+    prev_d = d;
+    max_error = std::max(max_error, error);
+  }
+  EXPECT_GT(max_error, 0.5);  // the climb happened, so the cost was exercised
+}
+
+TEST(Episode, NegativeAltitudeCostIsRefused) {
+  SimConfig config;
+  config.reward.altitude_cost = -1.0;
+  EXPECT_THROW(Simulator sim(config), std::invalid_argument);
+}
+
 TEST(Episode, InvalidProgressModeIsRefused) {
   SimConfig config;
   config.reward.progress_mode = 2;

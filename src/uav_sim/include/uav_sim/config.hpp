@@ -99,6 +99,11 @@ struct RewardParams {
   // time spent"): without it hovering costs nothing, and with truncation bootstrapped a policy
   // that stalls in front of an obstacle or the goal loses nothing (docs/training.md).
   double progress_time_cost = 0.0;
+  // A cost per control step and metre of altitude error |z - z_goal|, charged in the progress
+  // term. The obstacles span floor to roof, so height never helps to pass them, and the 3-D
+  // distance sees a height error only in the last metres (its z share is dz^2 / 2d): without
+  // this, nothing holds the altitude and policies leave through the roof or pass over the goal.
+  double altitude_cost = 0.0;
   double crash_contact_s = 0.5;        // continuous contact this long -> crash
   double crash_tilt_rad = 60.0 * M_PI / 180.0;
   uint32_t t_max_steps = 600;

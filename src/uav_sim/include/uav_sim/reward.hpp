@@ -11,6 +11,7 @@ namespace uav_sim {
 struct RewardInputs {
   double prev_goal_distance_m = 0.0;   // d_{t-1}
   double goal_distance_m = 0.0;        // d_t
+  double altitude_error_m = 0.0;       // |z_t - z_goal|
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
   Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();       // v_t

@@ -77,7 +77,9 @@ reward:                 # DESIGN 4.4
   stability_coeff: 1.0
   smoothness_coeff: 0.1
   progress_coeff: 10.0
-  progress_mode: 0              # 0: k(d_{t-1} - d_t); 1: potential shaping k(d_{t-1} - gamma d_t), d = 0 at terminals
+  progress_mode: 0              # 0: k(d_{t-1} - d_t); 1: potential shaping k(d_{t-1} - gamma d_t), d = 0 at terminals;
+                                # 2: k(d_{t-1} - d_t), d = |dx| + progress_lateral_weight |(dy, dz)|
+  progress_lateral_weight: 3.0  # progress_mode 2 only
   gamma: 0.99                   # progress_mode 1 only
   progress_time_cost: 0.0       # per control step, charged in the progress term
   altitude_cost: 0.0            # per control step and metre of |z - z_goal|, in the progress term

@@ -3,7 +3,16 @@
 // LCM chunk does).
 #include "uav_sim/reward.hpp"
 
+#include <cmath>
+
 namespace uav_sim {
+
+double progressDistance(const RewardParams& p, const Eigen::Vector3d& offset_m) {
+  if (p.progress_mode == 2) {
+    return std::abs(offset_m.x()) + p.progress_lateral_weight * offset_m.tail<2>().norm();
+  }
+  return offset_m.norm();
+}
 
 RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
   RewardTerms r;

@@ -36,8 +36,12 @@ struct Simulator::Impl {
     if (substeps < 1 || std::abs(ratio - substeps) > 1e-9) {
       throw std::invalid_argument("physics_rate_hz must be an integer multiple of control_rate_hz");
     }
-    if (c.reward.progress_mode != 0 && c.reward.progress_mode != 1) {
-      throw std::invalid_argument("reward.progress_mode must be 0 (distance) or 1 (potential)");
+    if (c.reward.progress_mode < 0 || c.reward.progress_mode > 2) {
+      throw std::invalid_argument(
+          "reward.progress_mode must be 0 (distance), 1 (potential) or 2 (corridor distance)");
+    }
+    if (!(c.reward.progress_lateral_weight >= 0.0) || !std::isfinite(c.reward.progress_lateral_weight)) {
+      throw std::invalid_argument("reward.progress_lateral_weight must be finite and >= 0");
     }
     if (!(c.reward.progress_time_cost >= 0.0) || !std::isfinite(c.reward.progress_time_cost)) {
       throw std::invalid_argument("reward.progress_time_cost must be finite and >= 0");
@@ -80,7 +84,7 @@ struct Simulator::Impl {
     holding = false;
     prev_step_contact = false;
     contact_steps_in_row = 0;
-    prev_goal_distance_m = (goal - start).norm();
+    prev_goal_distance_m = progressDistance(config.reward, start - goal);
     prev_velocity_mps.setZero();
     config.reward.goal_radius_m = next_goal_radius_m > 0.0 ? next_goal_radius_m : configured_goal_radius_m;
     last = StepInfo{};
@@ -197,7 +201,7 @@ struct Simulator::Impl {
     const Eigen::Matrix3d& r = kin.rotation;
     RewardInputs ri;
     ri.prev_goal_distance_m = prev_goal_distance_m;
-    ri.goal_distance_m = (kin.position_m - episode.goal_m).norm();
+    ri.goal_distance_m = progressDistance(rp, kin.position_m - episode.goal_m);
     ri.altitude_error_m = std::abs(kin.position_m.z() - episode.goal_m.z());
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));

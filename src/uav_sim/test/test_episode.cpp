@@ -3,6 +3,7 @@
 #include "test_util.hpp"
 
 #include "uav_sim/batch_simulator.hpp"
+#include "uav_sim/reward.hpp"
 
 #include <gtest/gtest.h>
 
@@ -187,6 +188,29 @@ TEST(Episode, AltitudeCostIsChargedPerMetreOfHeightError) {
   EXPECT_GT(max_error, 0.5);  // the climb happened, so the cost was exercised
 }
 
+TEST(Episode, CorridorDistanceWeighsTheSidewaysAndHeightError) {
+  RewardParams p;
+  p.progress_mode = 2;
+  p.progress_lateral_weight = 3.0;
+  EXPECT_NEAR(progressDistance(p, Eigen::Vector3d(-20.0, 0.3, -0.4)), 20.0 + 3.0 * 0.5, 1e-12);
+  p.progress_mode = 0;
+  EXPECT_NEAR(progressDistance(p, Eigen::Vector3d(-20.0, 0.3, -0.4)), std::sqrt(400.25), 1e-12);
+
+  CustomEpisode ep = emptyCorridor();
+  SimConfig config;
+  config.reward.progress_mode = 2;
+  Simulator sim(config);
+  sim.reset(ep, 46);
+  double prev_d = progressDistance(config.reward, sim.state().position_m - ep.goal_m);
+  for (int k = 0; k < 20; ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.5, 0.5, 0.0});
+    const StepInfo& last = sim.step();
+    const double d = progressDistance(config.reward, sim.state().position_m - ep.goal_m);
+    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d), 1e-9);
+    prev_d = d;
+  }
+}
+
 TEST(Episode, NegativeAltitudeCostIsRefused) {
   SimConfig config;
   config.reward.altitude_cost = -1.0;
@@ -195,7 +219,7 @@ TEST(Episode, NegativeAltitudeCostIsRefused) {
 
 TEST(Episode, InvalidProgressModeIsRefused) {
   SimConfig config;
-  config.reward.progress_mode = 2;
+  config.reward.progress_mode = 3;
   EXPECT_THROW(Simulator sim(config), std::invalid_argument);
 }
 

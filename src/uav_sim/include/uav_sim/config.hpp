@@ -93,7 +93,12 @@ struct RewardParams {
   // at terminal states. It is policy-invariant, so with an accurate critic it adds no signal,
   // and it pays k * d_{t-1} for any termination (a crash far from the goal nets +k*d - 200):
   // trained on the static layouts it taught nothing (docs/training.md).
+  // progress_mode 2: k * (d_{t-1} - d_t) with the corridor distance
+  // d = |dx| + progress_lateral_weight * |(dy, dz)|: a sideways or height error costs the same
+  // anywhere in the corridor, where the 3-D distance feels it only in the last metres (its share
+  // is lat^2 / 2d), so flying towards the goal's line pays from the start (docs/training.md).
   int progress_mode = 0;
+  double progress_lateral_weight = 3.0;  // used by progress_mode 2 only
   double gamma = 0.99;                 // used by progress_mode 1 only
   // A cost per control step, charged in the progress term (progress is "distance gained minus
   // time spent"): without it hovering costs nothing, and with truncation bootstrapped a policy

@@ -77,6 +77,7 @@ void forEachConfigField(SimConfig& c, Visitor&& visit) {
   visit("reward/smoothness_coeff", r.smoothness_coeff);
   visit("reward/progress_coeff", r.progress_coeff);
   visit("reward/progress_mode", r.progress_mode);
+  visit("reward/progress_lateral_weight", r.progress_lateral_weight);
   visit("reward/gamma", r.gamma);
   visit("reward/progress_time_cost", r.progress_time_cost);
   visit("reward/altitude_cost", r.altitude_cost);

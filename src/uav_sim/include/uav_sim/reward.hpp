@@ -9,7 +9,7 @@
 namespace uav_sim {
 
 struct RewardInputs {
-  double prev_goal_distance_m = 0.0;   // d_{t-1}
+  double prev_goal_distance_m = 0.0;   // d_{t-1}, as progressDistance measures it
   double goal_distance_m = 0.0;        // d_t
   double altitude_error_m = 0.0;       // |z_t - z_goal|
   double roll_rad = 0.0;
@@ -21,6 +21,9 @@ struct RewardInputs {
   bool crashed_or_out = false;
   bool terminated = false;     // potential 0 at terminal states
 };
+
+// The distance the progress term measures from the vehicle-to-goal offset (progress_mode).
+double progressDistance(const RewardParams& params, const Eigen::Vector3d& offset_m);
 
 RewardTerms computeReward(const RewardParams& params, const RewardInputs& in);
 

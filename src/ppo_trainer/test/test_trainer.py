@@ -203,3 +203,17 @@ def test_a_stall_top_up_that_brings_nothing_in_its_timeout_ends_in_a_short_batch
     r = tr.poll()
     assert r is not None and r.stats.steps == 96 and r.row["short_batches"] == 1
     assert tr.stall_top_ups == 1
+
+
+def test_annealed_learning_rate_falls_linearly_to_zero_at_total_steps(tmp_path):
+    from ppo_trainer.ppo import PPOConfig
+    clock = Clock()
+    tr = make_trainer(tmp_path, clock, total_steps=1024, ppo=PPOConfig(anneal_lr=True, learning_rate=1e-3))
+    rates = []
+    for k in range(3):
+        tr.feed([(make_chunk(first_step=32 * i, n=32, producer_id=1, episode_id=k, sequence=9 * k + i,
+                             version=tr.version, lstm_dim=0, bootstrap=0.5), True) for i in range(9)])
+        rates.append((tr.training_step, tr.update().row["learning_rate"]))
+    for step, lr in rates:  # set from the steps trained before each update
+        assert lr == pytest.approx(1e-3 * (1.0 - step / 1024))
+    assert rates[0][1] == pytest.approx(1e-3) and rates[2][1] < rates[1][1] < rates[0][1]

@@ -38,6 +38,10 @@ class PPOConfig:
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
     learning_rate: float = 3e-4
+    # Linear decay of the learning rate to 0 at the run's total_steps (CleanRL's anneal_lr):
+    # at a constant rate the last weights are a snapshot of a policy still moving by PPO's
+    # full trust-region step every update (docs/training.md).
+    anneal_lr: bool = False
     adam_eps: float = 1e-5
     norm_adv: bool = True
     clip_vloss: bool = False
@@ -446,6 +450,14 @@ class PPOUpdater:
         st.minibatches = n_mb
         st.epochs_s = time.perf_counter() - t1
         return st
+
+    def set_learning_rate(self, lr: float) -> None:
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+
+    @property
+    def learning_rate(self) -> float:
+        return float(self.optimizer.param_groups[0]["lr"])
 
     def state_dict(self) -> Dict[str, object]:
         return {"optimizer": self.optimizer.state_dict(), "generator": self.generator.get_state()}

@@ -410,6 +410,9 @@ class Trainer:
             segments = self.segments.take(self.version - self.cfg.max_lag)
             batch = build_batch(segments, self.model, self.scaler if self.cfg.reward_scale else None, self.cfg.ppo)
             phase["batch_s"] = time.perf_counter() - phase["batch_s"]
+            if self.cfg.ppo.anneal_lr:
+                left = max(0.0, 1.0 - self.training_step / self.cfg.total_steps)
+                self.updater.set_learning_rate(self.cfg.ppo.learning_rate * left)
             stats = self.updater.update(batch, self.version)
             if self.cfg.obs_norm:
                 self._update_obs_norm(batch.obs[batch.valid].numpy())
@@ -457,7 +460,7 @@ class Trainer:
             "steps_per_s": st.steps / update_s if update_s > 0 else float("nan"),
             "curriculum_stage": self.curriculum.stage, "goal_radius_m": self.curriculum.goal_radius_m,
             "stage_success_rate": self.curriculum.success_rate(),
-            "reward_std": self.scaler.std, "max_lag": lag, "producers": len(k.producers),
+            "reward_std": self.scaler.std, "learning_rate": self.updater.learning_rate, "max_lag": lag, "producers": len(k.producers),
             "received": k.total("received"), "lost": k.total("lost"), "duplicates": k.total("duplicates"),
             "stale": k.total("stale"), "restarts": k.total("restarts"),
             "bad_tag": k.unattributed.bad_tag, "decode_failures": k.unattributed.decode_failures,

@@ -71,6 +71,7 @@ def test_eval_rows_match_the_workers_own_stats_and_fly_the_planned_episodes(weig
         assert float(r["return"]) == pytest.approx(terms, abs=1e-5)
         assert math.isnan(float(r["path_efficiency"])) == (r["outcome"] != "success")
         assert float(r["path_length_m"]) > 0.0 and float(r["smoothness_per_m"]) >= 0.0
+        assert 0.0 <= float(r["closest_goal_m"]) <= float(r["start_goal_m"]) + 1e-6
         # A crash or exit costs the crash penalty once, and a floor touch is no collision event.
         if r["outcome"] != "timeout":
             assert float(r["reward_goal"]) == -200.0
@@ -162,7 +163,8 @@ def write_known_csv(path: Path) -> None:
         w.writerow(ev.CSV_COLUMNS)
         for j, (outcome, steps, coll, eff, smooth) in enumerate(KNOWN):
             w.writerow([j, j % 6, 1000000 + j, outcome, 1.0, 0.0, 1.5, steps, -10.0 * j, -200.0, 0.0, 0.0, 0.0,
-                        190.0 - 10.0 * j, coll, 27.0, 30.0, "" if eff is None else eff, smooth])
+                        190.0 - 10.0 * j, coll, 27.0, 30.0, "" if eff is None else eff, smooth,
+                        0.2 if outcome == "success" else 0.5 + j])
 
 
 def test_bootstrap_summary_of_a_known_csv(tmp_path):
@@ -173,6 +175,7 @@ def test_bootstrap_summary_of_a_known_csv(tmp_path):
     assert m["success rate (%)"].mean == pytest.approx(37.5)
     assert m["collisions / episode"].mean == pytest.approx(7 / 8)
     assert m["episode length (steps)"].mean == pytest.approx(1460 / 8)
+    assert m["closest approach to the goal, m (failures)"].mean == pytest.approx((3.5 + 4.5 + 5.5 + 6.5 + 7.5) / 5)
     assert m["path efficiency (successes)"].mean == pytest.approx((0.90 + 0.80 + 0.95) / 3)
     assert m["path efficiency (successes)"].n == 3
     assert m["smoothness, 1/m (successes)"].mean == pytest.approx(32 / 3)

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -27,6 +28,7 @@ void EpisodeMetrics::begin(const EpisodeStart& start, const VehicleState& state,
   summary_.start_m = start.start_m;
   summary_.goal_m = start.goal_m;
   summary_.end_m = state.position_m;
+  summary_.closest_goal_m = (state.position_m - start.goal_m).norm();
   period_s_ = control_period_s;
   prev_position_m_ = state.position_m;
   prev_velocity_mps_ = (state.orientation * state.linear_velocity_body_mps).head<2>();
@@ -37,6 +39,7 @@ void EpisodeMetrics::addStep(const StepInfo& info, const VehicleState& state) {
   summary_.smoothness_per_m += curvature_per_m(v, (v - prev_velocity_mps_) / period_s_);
   summary_.path_length_m += (state.position_m - prev_position_m_).norm();
   summary_.end_m = state.position_m;
+  summary_.closest_goal_m = std::min(summary_.closest_goal_m, (state.position_m - summary_.goal_m).norm());
   summary_.steps = info.step;
   summary_.outcome = info.outcome;
   summary_.collisions += info.collided ? 1 : 0;

@@ -37,6 +37,20 @@ StepInfo stepNumber(uint32_t k, EpisodeOutcome outcome = EpisodeOutcome::kNone) 
   return info;
 }
 
+TEST(EpisodeMetrics, ClosestApproachIsTheSmallestGoalDistanceOfAPassThatMisses) {
+  // A straight pass 0.5 m beside a goal 5 m ahead: closest 0.5 m, though the flight ends 3 m past.
+  const Eigen::Vector3d goal(5.0, 0.5, 1.5);
+  EpisodeMetrics m;
+  m.begin(startAt(Eigen::Vector3d(0, 0, 1.5), goal), at(Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(2, 0, 0)),
+          kPeriod_s);
+  EXPECT_NEAR(m.summary().closest_goal_m, (Eigen::Vector3d(0, 0, 1.5) - goal).norm(), 1e-9);
+  for (int k = 1; k <= 80; ++k) {
+    m.addStep(stepNumber(k), at(Eigen::Vector3d(0.1 * k, 0, 1.5), Eigen::Vector3d(2, 0, 0)));
+  }
+  EXPECT_NEAR(m.summary().closest_goal_m, 0.5, 1e-9);
+  EXPECT_GT((m.summary().end_m - goal).norm(), 3.0);
+}
+
 TEST(EpisodeMetrics, ACircleOfRadiusTwoHasCurvatureOneHalfPerStep) {
   const double radius = 2.0, speed = 1.0, omega = speed / radius;
   auto circle = [&](int k) {

@@ -60,7 +60,8 @@ SET_CHOICES = tuple(EVAL_SETS) + ("all",)
 # The per-episode CSV of the rollout worker (src/rollout_worker/src/episodes_csv.cpp).
 CSV_COLUMNS = ("episode_id", "layout", "seed", "outcome", "end_x", "end_y", "end_z", "steps", "return",
                "reward_goal", "reward_collision", "reward_stability", "reward_smoothness", "reward_progress",
-               "collisions", "start_goal_m", "path_length_m", "path_efficiency", "smoothness_per_m")
+               "collisions", "start_goal_m", "path_length_m", "path_efficiency", "smoothness_per_m",
+               "closest_goal_m")
 INT_COLUMNS = ("episode_id", "layout", "seed", "steps", "collisions")
 FLOAT_COLUMNS = tuple(c for c in CSV_COLUMNS if c not in INT_COLUMNS and c != "outcome")
 OUTCOMES = OUTCOME_NAMES[1:]  # "none" never ends an episode
@@ -231,6 +232,8 @@ def summarise(rows: List[Row]) -> SetSummary:
         ("smoothness, 1/m (successes)", bootstrap_mean([float(r["smoothness_per_m"]) for r in wins])),
         ("smoothness, 1/m (all episodes)", bootstrap_mean([float(r["smoothness_per_m"]) for r in rows])),
         ("return", bootstrap_mean([float(r["return"]) for r in rows])),
+        ("closest approach to the goal, m (failures)",
+         bootstrap_mean([float(r["closest_goal_m"]) for r, s in zip(rows, success) if not s])),
     ]
 
     def share(match: Callable[[str], bool]) -> Tuple[int, Estimate]:

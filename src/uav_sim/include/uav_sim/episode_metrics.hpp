@@ -1,6 +1,7 @@
 // Per-episode evaluation metrics (DESIGN 7, docs/evaluation.md), accumulated from the simulator
 // state after every control step: outcome, end position, raw return and its terms, collision
-// events, flown path length, path efficiency and the paper's smoothness (eq. 19). ROS-free;
+// events, flown path length, path efficiency, the paper's smoothness (eq. 19) and the closest
+// approach to the goal (how far a miss missed). ROS-free;
 // the rollout worker keeps one per environment and writes its summary as a CSV row.
 #pragma once
 
@@ -24,6 +25,7 @@ struct EpisodeSummary {
   int collisions = 0;        // collision events
   double path_length_m = 0.0;
   double smoothness_per_m = 0.0;  // sum of per-step curvature (eq. 19), see below
+  double closest_goal_m = 0.0;    // smallest vehicle-goal distance (3-D) at any step, the start included
 
   // Straight-line start-goal distance / flown path length for a success, NaN otherwise. The
   // flight ends within the goal radius, so a straight flight scores up to d / (d - radius).

@@ -2,6 +2,7 @@
 // base_stabilized velocity and goal, the gravity vector of a yawed/tilted vehicle, altitude.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -35,11 +36,11 @@ dmp::Quaternion ypr(double yaw, double pitch, double roll) {
 // goal_stab_m: the goal relative to the vehicle in base_stabilized, in metres.
 void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const Eigen::Vector3d& g,
                 const Eigen::Vector3d& goal_stab_m, double altitude_m) {
-  const Eigen::Vector3d unit = goal_stab_m.normalized();
+  const Eigen::Vector3d scale(30.0, 2.0, 2.0);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(obs[360 + i], vel[i], 1e-6) << "velocity " << i;
     EXPECT_NEAR(obs[363 + i], g[i], 1e-6) << "gravity " << i;
-    EXPECT_NEAR(obs[366 + i], unit[i], 1e-6) << "goal direction " << i;
+    EXPECT_NEAR(obs[366 + i], std::clamp(goal_stab_m[i] / scale[i], -1.0, 1.0), 1e-6) << "goal offset " << i;
   }
   EXPECT_NEAR(obs[369], std::min(goal_stab_m.norm(), 30.0) / 30.0, 1e-6) << "goal distance";
   EXPECT_NEAR(obs[370], altitude_m / 5.0, 1e-6) << "altitude";
@@ -171,20 +172,23 @@ TEST(Observation, test_yawed_and_rolled_vehicle_keeps_goal_frame_yaw_only) {
              goal_in_stab, 1.0);
 }
 
-TEST(Observation, test_goal_within_a_millimetre_has_no_direction_and_altitude_is_odom_z) {
+TEST(Observation, test_goal_offset_is_clipped_per_axis_and_altitude_is_odom_z) {
   dmp::VehicleView vehicle;
-  vehicle.orientation = ypr(0.7, 0.1, -0.1);
-  vehicle.position_m = {28.5, 0.2, 1.5};
+  vehicle.orientation = ypr(0.0, 0.1, -0.1);  // roll and pitch do not turn base_stabilized
+  vehicle.position_m = {1.5, 0.2, 1.5};
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, {28.5, 0.2, 1.5005}, kLimits, obs);
-  EXPECT_EQ(obs[366], 0.0f);
-  EXPECT_EQ(obs[367], 0.0f);
-  EXPECT_EQ(obs[368], 0.0f);
-  EXPECT_NEAR(obs[369], 0.0005 / 30.0, 1e-8);
+  // 40 m ahead, 3 m left, 0.5 m down: x and y clip, z reads -0.25.
+  dmp::buildObservation(standardScan(ranges), vehicle, {41.5, 3.2, 1.0}, kLimits, obs);
+  EXPECT_EQ(obs[366], 1.0f);
+  EXPECT_EQ(obs[367], 1.0f);
+  EXPECT_NEAR(obs[368], -0.25, 1e-6);
+  EXPECT_NEAR(obs[369], 1.0, 1e-7);  // the distance clips at 30 m
   EXPECT_NEAR(obs[370], 0.3, 1e-7);
-  dmp::buildObservation(standardScan(ranges), vehicle, {28.5, 0.2, 1.503}, kLimits, obs);
-  EXPECT_NEAR(obs[368], 1.0, 1e-6);  // 3 mm straight up: a unit vector again
+  // A 0.5 mm error is a 0.5 mm / 2 m input, not a direction (v2's unit vector had none there).
+  dmp::buildObservation(standardScan(ranges), vehicle, {1.5, 0.2, 1.5005}, kLimits, obs);
+  EXPECT_NEAR(obs[368], 0.0005 / 2.0, 1e-8);
+  EXPECT_NEAR(obs[369], 0.0005 / 30.0, 1e-8);
 }
 
 TEST(Observation, test_yaw_of_quaternion_ignores_roll_and_pitch) {

@@ -238,10 +238,10 @@ TEST_F(WeightFileErrors, test_observation_size_other_than_371_is_refused) {
 }
 
 TEST_F(WeightFileErrors, test_other_observation_version_is_refused_naming_both) {
-  header_["obs_version"] = 3;
-  expectRefused(withHeader(good_, header_), {"observation version 3, this build reads version 2"});
+  header_["obs_version"] = 2;  // the unit goal vector of the previous layout
+  expectRefused(withHeader(good_, header_), {"observation version 2, this build reads version 3"});
   header_.erase("obs_version");  // a file from before the layout was versioned
-  expectRefused(withHeader(good_, header_), {"observation version 1, this build reads version 2"});
+  expectRefused(withHeader(good_, header_), {"observation version 1, this build reads version 3"});
 }
 
 TEST_F(WeightFileErrors, test_lax_reference_tolerance_is_refused) {

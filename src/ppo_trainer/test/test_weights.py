@@ -81,7 +81,9 @@ def test_reference_inputs_look_like_observations():
     assert 0.05 < x[:, :360].mean() < 0.95 and (x[:, :360] == 1.0).mean() < 0.9
     assert np.abs(x[:, 360:363]).max() <= 1.0
     assert np.allclose(np.linalg.norm(x[:, 363:366], axis=1), 1.0, atol=1e-6)
-    assert np.allclose(np.linalg.norm(x[:, 366:369], axis=1), 1.0, atol=1e-6) and (x[:, 366] > 0).all()
+    # The goal offset (30, 2, 2 m per unit, clipped): ahead, and varied sideways and in height.
+    assert np.abs(x[:, 366:369]).max() <= 1.0 and (x[:, 366] > 0).all()
+    assert x[:, 367].std() > 0.05 and x[:, 368].std() > 0.01
     assert (0.0 < x[:, 369]).all() and (x[:, 369] <= 1.0).all()
     assert (0.05 < x[:, 370]).all() and (x[:, 370] < 0.65).all()
     assert not np.array_equal(reference_inputs(PolicyConfig(), seed=1), reference_inputs(PolicyConfig(), seed=0))
@@ -320,5 +322,12 @@ def test_sequence_form_reference_equals_the_stream_and_passes_the_reader(tmp_pat
 def test_observation_v1_file_from_the_first_runs_is_refused_naming_both_versions():
     # results/dual_static_1m_v471.uavw was trained on the 369-float v1 observation.
     path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "dual_static_1m_v471.uavw")
-    with pytest.raises(WeightFileError, match="observation version 1, this reader needs version 2"):
+    with pytest.raises(WeightFileError, match="observation version 1, this reader needs version 3"):
+        read_weight_file(path)
+
+
+def test_observation_v2_file_of_the_previous_session_is_refused_naming_both_versions():
+    # results/mlp_control_run/ holds weights trained on the v2 observation (unit goal vector).
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "mlp_control_run", "mlp_control_1m2.uavw")
+    with pytest.raises(WeightFileError, match="observation version 2, this reader needs version 3"):
         read_weight_file(path)

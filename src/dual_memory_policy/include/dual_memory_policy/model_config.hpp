@@ -11,7 +11,7 @@ namespace dual_memory_policy {
 constexpr int kObsDim = 371;   // DESIGN 4.2 (observation v2)
 // The observation layout's version; a weight file names the one it was trained on
 // (header "obs_version") and a file of another version is refused.
-constexpr int kObsVersion = 2;
+constexpr int kObsVersion = 3;
 constexpr int kActDim = 4;     // DESIGN 4.3: vx, vy, vz, wz
 constexpr int kOutputCols = 2 * kActDim + 2;  // replay/reference row: mean, log_std, value, gate
 

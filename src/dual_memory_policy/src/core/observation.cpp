@@ -65,12 +65,10 @@ void buildObservation(const ScanView& scan, const VehicleView& vehicle, const Ve
   const Eigen::Vector3d goal_stab =
       stab_from_world * (toEigen(goal_odom_m) - toEigen(vehicle.position_m));
   const double goal_distance = goal_stab.norm();
-  const Eigen::Vector3d goal_unit =
-      goal_distance < kGoalUnitMinM ? Eigen::Vector3d::Zero() : Eigen::Vector3d(goal_stab / goal_distance);
   for (int i = 0; i < 3; ++i) {
     obs[kLidarBins + i] = static_cast<float>(v_stab[i] / action_limits[i]);
     obs[kLidarBins + 3 + i] = static_cast<float>(gravity_body[i]);
-    obs[kLidarBins + 6 + i] = static_cast<float>(goal_unit[i]);
+    obs[kLidarBins + 6 + i] = static_cast<float>(std::clamp(goal_stab[i] / kGoalOffsetScaleM[i], -1.0, 1.0));
   }
   obs[kLidarBins + 9] = static_cast<float>(std::min(goal_distance, kGoalScaleM) / kGoalScaleM);
   obs[kLidarBins + 10] = static_cast<float>(vehicle.position_m.z / kAltitudeScaleM);

@@ -23,7 +23,7 @@ import torch
 from ppo_trainer import __version__
 from ppo_trainer.model import (FUSIONS, OUTPUT_COLUMNS, VARIANTS, PolicyConfig, PolicyNet, replay_sequence,
                                replay_stream)
-from ppo_trainer.observation import OBS_DIM, OBS_VERSION
+from ppo_trainer.observation import GOAL_OFFSET_SCALE_M, OBS_DIM, OBS_VERSION
 
 MAGIC = b"UAVDMPW1"
 FORMAT_VERSION = 1
@@ -98,7 +98,7 @@ def _corridor_scan(y_m: float, yaw_rad: float, obstacles: np.ndarray, x_m: float
 
 def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
     """(T, 1 + obs_dim) float32 that look like real observations (DESIGN 4.2): ranges in [0, 1]
-    from a corridor with obstacles, small velocities, a unit gravity vector, a goal vector."""
+    from a corridor with obstacles, small velocities, a unit gravity vector, a goal offset."""
     if config.obs_dim != OBS_DIM:
         raise ValueError(f"reference observations follow observation v{OBS_VERSION} ({OBS_DIM}), "
                          f"got obs_dim {config.obs_dim}")
@@ -130,7 +130,7 @@ def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
             out[t, 361:364] = vel / np.asarray(config.action_limits[:3])
             out[t, 364:367] = gravity / np.linalg.norm(gravity)
             dist = float(np.linalg.norm(rel_body))
-            out[t, 367:370] = rel_body / dist if dist >= 1e-3 else 0.0
+            out[t, 367:370] = np.clip(rel_body / np.asarray(GOAL_OFFSET_SCALE_M), -1.0, 1.0)
             out[t, 370] = min(dist, 30.0) / 30.0
             out[t, 371] = pos[2] / 5.0
             pos = pos + dt_s * np.array([c * vel[0] - s * vel[1], s * vel[0] + c * vel[1], vel[2]])

@@ -30,6 +30,7 @@ ppo:
   max_grad_norm: 0.5
   learning_rate: 0.0003
   adam_eps: 1.0e-5
+  anneal_lr: true         # linear to 0 at total_steps: the last weights settle (docs/training.md)
   norm_adv: true
   clip_vloss: false
 
@@ -37,7 +38,7 @@ ppo:
 # the task's 0.3 m as training episodes succeed; evaluation always flies the full task.
 curriculum:
   goal_radius_m: [3.0, 2.0, 1.0, 0.6, 0.3]
-  advance_success: 0.5
+  advance_success: 0.25   # 0.5 left every probe at 0.6 m, never training on the task's 0.3 m
   window_episodes: 100
 
 out_dir: runs/train

@@ -28,3 +28,4 @@ sim:
   reward:
     t_max_steps: 600
     progress_time_cost: 0.5   # per step: stalling is no longer free (docs/training.md)
+    altitude_cost: 1.0        # per step and metre of height error: holds the goal's altitude (docs/training.md)

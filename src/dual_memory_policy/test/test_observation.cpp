@@ -36,7 +36,7 @@ dmp::Quaternion ypr(double yaw, double pitch, double roll) {
 // goal_stab_m: the goal relative to the vehicle in base_stabilized, in metres.
 void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const Eigen::Vector3d& g,
                 const Eigen::Vector3d& goal_stab_m, double altitude_m) {
-  const Eigen::Vector3d scale(30.0, 2.0, 2.0);
+  const Eigen::Vector3d scale(2.0, 2.0, 2.0);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(obs[360 + i], vel[i], 1e-6) << "velocity " << i;
     EXPECT_NEAR(obs[363 + i], g[i], 1e-6) << "gravity " << i;

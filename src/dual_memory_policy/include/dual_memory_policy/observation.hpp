@@ -6,9 +6,10 @@
 //               (no return, NaN or beyond range_max -> 1; -Inf or under range_min -> 0)
 //   [360, 363)  linear velocity in base_stabilized / per-axis action limits (vx, vy, vz)
 //   [363, 366)  unit gravity vector in base_link, R^T (0, 0, -1)
-//   [366, 369)  vehicle-to-goal offset in base_stabilized, per axis / (30, 2, 2) m, clipped to
-//               [-1, 1]: a sideways or height error reads the same at any distance (v2's unit
-//               vector made a 1 m error 25 m away a 0.04 input, and trained policies ignored it)
+//   [366, 369)  vehicle-to-goal offset in base_stabilized, per axis / 2 m, clipped to [-1, 1]:
+//               a sideways or height error reads the same at any distance (v2's unit vector made
+//               a 1 m error 25 m away a 0.04 input, and trained policies ignored it), and the
+//               last metres ahead are as visible as a sideways error (/ 30 m they were not)
 //   369         goal distance min(d, 30 m) / 30 m
 //   370         altitude: the odom position's z / 5 m (the sim's odom origin is on the floor; a
 //               real vehicle's is its take-off point). A 2-D lidar sees neither floor nor roof.
@@ -26,8 +27,8 @@ constexpr int kLidarBins = 360;
 constexpr double kLidarScaleM = 5.0;
 constexpr double kGoalScaleM = 30.0;
 constexpr double kAltitudeScaleM = 5.0;
-// Per-axis scale of the goal offset: the corridor's length ahead, a sideways and a height error.
-constexpr std::array<double, 3> kGoalOffsetScaleM = {30.0, 2.0, 2.0};
+// Per-axis scale of the goal offset (the distance input tells how far beyond it the goal is).
+constexpr std::array<double, 3> kGoalOffsetScaleM = {2.0, 2.0, 2.0};
 
 using Observation = std::array<float, kObsDim>;
 

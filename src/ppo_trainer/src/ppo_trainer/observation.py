@@ -2,11 +2,11 @@
 
 The vector itself is built in one place, the C++ core (dual_memory_policy/observation.hpp):
 360 lidar bins / 5 m, velocity in base_stabilized / action limits (3), unit gravity in base_link
-(3), vehicle-to-goal offset in base_stabilized / (30, 2, 2) m clipped to [-1, 1] (3),
+(3), vehicle-to-goal offset in base_stabilized / 2 m per axis, clipped to [-1, 1] (3),
 min(goal distance, 30 m) / 30 m (1),
 altitude / 5 m (1). Weight files name the version they were trained on.
 """
 
 OBS_VERSION = 3
-GOAL_OFFSET_SCALE_M = (30.0, 2.0, 2.0)
+GOAL_OFFSET_SCALE_M = (2.0, 2.0, 2.0)
 OBS_DIM = 371

@@ -32,6 +32,8 @@ add_library(dual_memory_policy_core
   src/core/observation.cpp
 )
 target_include_directories(dual_memory_policy_core PUBLIC include)
+# uav_nav_lcm/hex.hpp only (header-only): the core links nothing of uav_nav_msgs.
+target_include_directories(dual_memory_policy_core PRIVATE ${uav_nav_msgs_INCLUDE_DIRS})
 target_include_directories(dual_memory_policy_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_core PUBLIC OpenSSL::Crypto PRIVATE nlohmann_json::nlohmann_json)
 # The kernels (linear.cpp, attention_layer.cpp) are AVX2/FMA (x86-64-v3, present on every
@@ -138,7 +140,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp src/core/linear.cpp
     src/core/attention_layer.cpp
     src/core/model_config.cpp src/core/weight_file.cpp src/core/policy.cpp)
-  target_include_directories(test_policy_allocation PRIVATE include)
+  target_include_directories(test_policy_allocation PRIVATE include ${uav_nav_msgs_INCLUDE_DIRS})
   target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(test_policy_allocation OpenSSL::Crypto nlohmann_json::nlohmann_json gtest_main)
   target_compile_options(test_policy_allocation PRIVATE ${DMP_KERNEL_OPTIONS} -UNDEBUG)

@@ -82,16 +82,6 @@ Digest sha256File(const std::string& path) {
   return out;
 }
 
-std::string toHex(const uint8_t* data, std::size_t size) {
-  static const char* digits = "0123456789abcdef";
-  std::string s(2 * size, '0');
-  for (std::size_t i = 0; i < size; ++i) {
-    s[2 * i] = digits[data[i] >> 4];
-    s[2 * i + 1] = digits[data[i] & 15];
-  }
-  return s;
-}
-
 int32_t keyIdFor(const Key& key) {
   const Digest d = sha256(key.data(), key.size());
   const uint32_t u = (uint32_t{d[0]} << 24) | (uint32_t{d[1]} << 16) | (uint32_t{d[2]} << 8) | d[3];

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "dual_memory_policy/policy.hpp"
+#include "uav_nav_lcm/hex.hpp"
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the weight file is little-endian");
 
@@ -23,6 +24,7 @@ namespace dual_memory_policy {
 namespace {
 
 using nlohmann::json;
+using uav_nav_lcm::toHex;
 using Shape = std::vector<int64_t>;
 
 constexpr size_t kPreambleBytes = 16;  // magic (8) + version (4) + header length (4)
@@ -42,16 +44,6 @@ std::string shapeString(const Shape& shape) {
   for (size_t i = 0; i < shape.size(); ++i) s << (i ? ", " : "") << shape[i];
   s << ']';
   return s.str();
-}
-
-std::string toHex(const uint8_t* data, size_t size) {
-  static const char* digits = "0123456789abcdef";
-  std::string hex(2 * size, '0');
-  for (size_t i = 0; i < size; ++i) {
-    hex[2 * i] = digits[data[i] >> 4];
-    hex[2 * i + 1] = digits[data[i] & 0xF];
-  }
-  return hex;
 }
 
 // ---- header JSON: key presence, types and values ----------------------------------------------

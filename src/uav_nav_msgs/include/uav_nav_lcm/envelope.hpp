@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "uav_nav_lcm/hex.hpp"
+
 namespace uav_nav_lcm {
 
 constexpr int16_t kSchemaVersion = 1;
@@ -35,7 +37,6 @@ int32_t keyIdFor(const Key& key);
 Digest sha256(const uint8_t* data, std::size_t size);
 // SHA-256 of a whole file, as announced in policy_announce.sha256. Throws std::runtime_error.
 Digest sha256File(const std::string& path);
-std::string toHex(const uint8_t* data, std::size_t size);
 
 Digest envelopeTag(const Key& key, const std::string& channel, int64_t session_id,
                    const uint8_t* payload, std::size_t payload_size);

@@ -42,8 +42,8 @@ add_custom_command(
 add_custom_target(uav_nav_msgs_lcm ALL DEPENDS ${_lcm_outputs})
 
 # ---- uav_nav_lcm: producer side of the LCM protocol (docs/lcm_protocol.md) -------------------
-# HMAC envelopes (OpenSSL), sealed publishing, ChunkWriter, announce receiver, status reporter;
-# no ROS headers.
+# HMAC envelopes (OpenSSL), sealed publishing, ChunkWriter, announce receiver and follower, status
+# reporter, the end-reason and reward-term rules; no ROS headers.
 find_package(OpenSSL REQUIRED)
 find_library(LCM_LIBRARY lcm)
 if(NOT LCM_LIBRARY)
@@ -51,11 +51,12 @@ if(NOT LCM_LIBRARY)
 endif()
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+find_package(Threads REQUIRED)
 add_library(uav_nav_lcm src/envelope.cpp src/sealed_publisher.cpp src/chunk_writer.cpp src/announce_receiver.cpp
-  src/producer_status.cpp)
+  src/announce_follower.cpp src/producer_status.cpp)
 target_include_directories(uav_nav_lcm PUBLIC include "${_lcm_cpp_dir}")
 target_compile_options(uav_nav_lcm PRIVATE -Wall -Wextra)
-target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto)
+target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto Threads::Threads)
 add_dependencies(uav_nav_lcm uav_nav_msgs_lcm)
 
 add_executable(lcm_interop_probe src/lcm_interop_probe.cpp)
@@ -64,7 +65,8 @@ target_link_libraries(lcm_interop_probe uav_nav_lcm)
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_uav_nav_lcm test/test_main.cpp test/test_envelope.cpp test/test_chunk_writer.cpp
-    test/test_announce_receiver.cpp test/test_producer_status.cpp)
+    test/test_announce_receiver.cpp test/test_announce_follower.cpp test/test_producer_status.cpp
+    test/test_end_reason.cpp test/test_reward_terms.cpp)
   if(TARGET test_uav_nav_lcm)
     target_compile_options(test_uav_nav_lcm PRIVATE -Wall -Wextra)
     target_link_libraries(test_uav_nav_lcm uav_nav_lcm)

@@ -1,7 +1,5 @@
 #include "worker.hpp"
 
-#include <algorithm>
-#include <climits>
 #include <cmath>
 #include <stdexcept>
 
@@ -39,14 +37,6 @@ std::unique_ptr<uav_sim::BatchSimulator> makeBatch(const WorkerParams& p) {
     list.push_back({p.layouts[static_cast<size_t>(j) % p.layouts.size()], p.seed + static_cast<uint64_t>(j)});
   }
   return std::make_unique<uav_sim::BatchSimulator>(p.sim, p.num_envs, std::move(list));
-}
-
-lcmp::EndReason endReasonOf(uav_sim::EpisodeOutcome o) {
-  if (o == uav_sim::EpisodeOutcome::kReachedGoal) return lcmp::EndReason::kReachedGoal;
-  if (uav_sim::isCrash(o)) return lcmp::EndReason::kCrashed;
-  if (uav_sim::isOutOfBounds(o)) return lcmp::EndReason::kOutOfBounds;
-  if (o == uav_sim::EpisodeOutcome::kTimeout) return lcmp::EndReason::kTimeLimit;
-  throw std::logic_error("rollout_worker: the episode has not ended");
 }
 
 }  // namespace
@@ -167,13 +157,7 @@ int64_t RolloutWorker::quotaRemaining() const { return loaded_matches_gate_ ? ga
 
 std::optional<lcmp::QuotaWait> RolloutWorker::waiting() const {
   if (!loaded_matches_gate_ || gate_.remaining() > 0) return std::nullopt;
-  lcmp::QuotaWait w;
-  w.session_id = gate_.sessionId();
-  w.version = gate_.version();
-  w.quota = static_cast<int32_t>(std::min<int64_t>(gate_.quota(), INT32_MAX));
-  w.steps = gate_.used();
-  w.last_sequence = sequence_->peek() - 1;
-  return w;
+  return lcmp::quotaWait(gate_, sequence_->peek() - 1);
 }
 
 void RolloutWorker::buildObservations() {
@@ -260,7 +244,7 @@ int RolloutWorker::tick() {
     if (batch_->idle(i) || last.done()) {
       // Terminal observation: its value is this tick's; the batch step below resets the env
       // (or leaves it idle when a fixed episode list is used up).
-      if (!batch_->idle(i)) endEpisode(i, endReasonOf(last.outcome), last.terminated ? 0.0f : out_[s].value);
+      if (!batch_->idle(i)) endEpisode(i, lcmp::simulatorEndReason(last), last.terminated ? 0.0f : out_[s].value);
       setpoints_.row(i).setZero();
       continue;
     }
@@ -286,9 +270,8 @@ int RolloutWorker::tick() {
     rec.log_prob = log_prob_[s];
     rec.value = out_[s].value;
     rec.reward = static_cast<float>(info.reward.total());
-    rec.reward_terms = {static_cast<float>(info.reward.goal), static_cast<float>(info.reward.collision),
-                        static_cast<float>(info.reward.stability), static_cast<float>(info.reward.smoothness),
-                        static_cast<float>(info.reward.progress)};
+    const uav_sim::RewardTerms& r = info.reward;
+    rec.reward_terms = lcmp::rewardTermArray(r.goal, r.collision, r.stability, r.smoothness, r.progress);
     rec.collided = info.collided;
     rec.terminated = info.terminated;
     rec.truncated = info.truncated;
@@ -301,7 +284,7 @@ int RolloutWorker::tick() {
     metrics_[s].addStep(info, batch_->env(i).state());
     stats_.collisions += info.collided ? 1 : 0;
     // A termination needs no value: end it now so that its chunk leaves with this tick.
-    if (info.terminated) endEpisode(i, endReasonOf(info.outcome), 0.0f);
+    if (info.terminated) endEpisode(i, lcmp::simulatorEndReason(info), 0.0f);
     ++steps;
   }
   ++stats_.ticks;
@@ -336,10 +319,8 @@ void RolloutWorker::finish() {
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     const float v = out_[static_cast<size_t>(i)].value;
-    if (last.terminated) {
-      endEpisode(i, endReasonOf(last.outcome), 0.0f);
-    } else if (last.truncated) {
-      endEpisode(i, lcmp::EndReason::kTimeLimit, v);
+    if (last.done()) {
+      endEpisode(i, lcmp::simulatorEndReason(last), last.terminated ? 0.0f : v);
     } else {
       endEpisode(i, lcmp::EndReason::kProducer, v);
     }

@@ -1,8 +1,20 @@
 #include "uav_nav_lcm/producer_status.hpp"
 
+#include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 namespace uav_nav_lcm {
+
+QuotaWait quotaWait(const QuotaGate& gate, int64_t last_sequence) {
+  QuotaWait w;
+  w.session_id = gate.sessionId();
+  w.version = gate.version();
+  w.quota = static_cast<int32_t>(std::min<int64_t>(gate.quota(), std::numeric_limits<int32_t>::max()));
+  w.steps = gate.used();
+  w.last_sequence = last_sequence;
+  return w;
+}
 
 StatusReporter::StatusReporter(int64_t producer_id, int64_t run_id, Sink sink, double period_s)
     : producer_id_(producer_id),

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <climits>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -72,6 +73,31 @@ TEST(StatusReporter, test_rejects_an_empty_sink_and_a_period_that_is_not_positiv
   Sent out;
   EXPECT_THROW(StatusReporter(1, 1, out.sink(), 0.0), std::invalid_argument);
   EXPECT_THROW(uav_nav_lcm::statusSink(nullptr), std::invalid_argument);
+}
+
+TEST(QuotaWait, test_wait_names_the_gates_session_version_largest_quota_and_steps_used) {
+  uav_nav_lcm::QuotaGate gate;
+  uav_nav_lcm::AnnounceInfo info;
+  info.session_id = 41;
+  info.version = 3;
+  info.quota = 1000;
+  gate.onAnnounce(info);
+  info.quota = 1056;  // a repeated announce raises the quota
+  gate.onAnnounce(info);
+  gate.consume(1060);
+  EXPECT_EQ(uav_nav_lcm::quotaWait(gate, 32), waitAt(1060, 1056));
+}
+
+TEST(QuotaWait, test_quota_beyond_int32_is_reported_as_int32_max) {
+  uav_nav_lcm::QuotaGate gate;
+  uav_nav_lcm::AnnounceInfo info;
+  info.quota = INT32_MAX;
+  gate.onAnnounce(info);
+  gate.consume(5);
+  const QuotaWait w = uav_nav_lcm::quotaWait(gate, -1);
+  EXPECT_EQ(w.quota, INT32_MAX);
+  EXPECT_EQ(w.steps, 5);
+  EXPECT_EQ(w.last_sequence, -1);
 }
 
 // Through a real LCM socket: the status arrives sealed for the waiting version's session.

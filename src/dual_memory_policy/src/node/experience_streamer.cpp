@@ -1,22 +1,11 @@
 #include "experience_streamer.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 namespace dual_memory_policy {
 namespace node {
 namespace lcmp = uav_nav_lcm;
-
-namespace {
-
-lcmp::EndReason terminalReason(const StepOutcome& o) {
-  if (o.reached_goal) return lcmp::EndReason::kReachedGoal;
-  if (o.out_of_bounds) return lcmp::EndReason::kOutOfBounds;
-  return lcmp::EndReason::kCrashed;  // the simulator's remaining terminal cause
-}
-
-}  // namespace
 
 WeightFile loadAnnouncedWeights(const lcmp::AnnounceInfo& info, int lstm_dim) {
   WeightFile wf = WeightFile::loadAnnounced(
@@ -111,7 +100,7 @@ ExperienceStream::Joined ExperienceStream::observe(const StepOutcome* outcome) {
   pending_.reset();
   end_ = lcmp::EpisodeEnd{static_cast<int8_t>(outcome->outcome), outcome->position_m};
   if (rec.terminated) {
-    writer_->endEpisode(terminalReason(*outcome), 0.0f, end_);
+    writer_->endEpisode(lcmp::simulatorEndReason(*outcome), 0.0f, end_);
     writer_episode_.reset();
     ++counters_.episodes;
     return Joined::kEnded;
@@ -147,13 +136,7 @@ bool ExperienceStream::mayAct() {
 
 std::optional<lcmp::QuotaWait> ExperienceStream::waiting() const {
   if (writer_ == nullptr || gate_.remaining() > 0 || !flushed_) return std::nullopt;
-  lcmp::QuotaWait w;
-  w.session_id = announced_.session_id;
-  w.version = announced_.version;
-  w.quota = static_cast<int32_t>(gate_.quota());
-  w.steps = gate_.used();
-  w.last_sequence = sequence_->peek() - 1;
-  return w;
+  return lcmp::quotaWait(gate_, sequence_->peek() - 1);
 }
 
 void ExperienceStream::reportStatus(lcmp::StatusReporter::Clock::time_point now) {
@@ -232,50 +215,6 @@ void ExperienceStream::breakEpisode() {
 
 void ExperienceStream::flush() {
   if (writer_ != nullptr) writer_->flush();
-}
-
-// ---- AnnounceFollower ---------------------------------------------------------------------------
-
-AnnounceFollower::AnnounceFollower(const std::string& url, lcmp::Key key,
-                                   const std::string& channel, int64_t producer_id)
-    : lcm_(url), receiver_(std::move(key), channel, producer_id) {
-  if (!lcm_.good()) throw std::runtime_error("cannot open LCM " + url);
-  receiver_.subscribe(&lcm_);
-}
-
-AnnounceFollower::~AnnounceFollower() { stop(); }
-
-std::optional<lcmp::AnnounceInfo> AnnounceFollower::waitForAnnounce(double timeout_s) {
-  const int64_t before = receiver_.counters().accepted;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (receiver_.counters().accepted == before && std::chrono::steady_clock::now() < deadline) {
-    lcm_.handleTimeout(50);
-  }
-  if (receiver_.counters().accepted == before) return std::nullopt;
-  return receiver_.latest();
-}
-
-void AnnounceFollower::start(Callback on_announce) {
-  if (thread_.joinable()) throw std::logic_error("AnnounceFollower already started");
-  stop_ = false;
-  thread_ = std::thread(&AnnounceFollower::run, this, std::move(on_announce));
-}
-
-void AnnounceFollower::stop() {
-  stop_ = true;
-  if (thread_.joinable()) thread_.join();
-}
-
-void AnnounceFollower::run(Callback on_announce) {
-  int64_t seen = receiver_.counters().accepted;
-  while (!stop_) {
-    // The timeout bounds how long stop() waits.
-    if (lcm_.handleTimeout(100) <= 0) continue;
-    const int64_t accepted = receiver_.counters().accepted;
-    if (accepted == seen) continue;
-    seen = accepted;
-    if (const auto info = receiver_.latest()) on_announce(*info);
-  }
 }
 
 }  // namespace node

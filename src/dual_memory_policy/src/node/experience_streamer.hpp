@@ -6,8 +6,7 @@
 // (liveness, docs/lcm_protocol.md). No ROS headers: policy_ros.cpp maps messages onto it and
 // test/test_experience_stream.cpp drives it without a master or a socket.
 //
-// Threads: ExperienceStream belongs to the control thread. AnnounceFollower runs its own LCM
-// receive thread and calls back on it; its latest() and counters() may be called from any thread.
+// Threads: ExperienceStream belongs to the control thread.
 #pragma once
 
 #include "node_logic.hpp"
@@ -18,13 +17,11 @@
 #include "uav_nav_lcm/producer_status.hpp"
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace dual_memory_policy {
@@ -42,7 +39,7 @@ struct StepOutcome {
   uint32_t episode_id = 0;
   uint32_t step = 0;  // of the observation; the step that led to it is step - 1
   float reward = 0.0f;  // raw
-  std::array<float, uav_nav_lcm::kNumTerms> reward_terms{};  // goal, collision, stability, smoothness, progress
+  uav_nav_lcm::RewardTermArray reward_terms{};  // uav_nav_lcm::rewardTermArray()
   bool collided = false;
   bool terminated = false;
   bool truncated = false;
@@ -160,36 +157,6 @@ class ExperienceStream {
   bool flushed_ = false;
   uav_nav_lcm::StatusReporter status_;
   StreamCounters counters_;
-};
-
-// Receives and verifies the trainer's announces on <prefix>POLICY on its own thread.
-class AnnounceFollower {
- public:
-  using Callback = std::function<void(const uav_nav_lcm::AnnounceInfo&)>;
-
-  // Throws std::runtime_error if LCM cannot open url.
-  AnnounceFollower(const std::string& url, uav_nav_lcm::Key key, const std::string& channel,
-                   int64_t producer_id);
-  ~AnnounceFollower();
-  AnnounceFollower(const AnnounceFollower&) = delete;
-  AnnounceFollower& operator=(const AnnounceFollower&) = delete;
-
-  // Handles messages on the calling thread until an announce is accepted or timeout_s passes.
-  std::optional<uav_nav_lcm::AnnounceInfo> waitForAnnounce(double timeout_s);
-  // Starts the receive thread; on_announce runs on it for every accepted announce.
-  void start(Callback on_announce);
-  void stop();
-
-  std::optional<uav_nav_lcm::AnnounceInfo> latest() const { return receiver_.latest(); }
-  uav_nav_lcm::AnnounceCounters counters() const { return receiver_.counters(); }
-
- private:
-  void run(Callback on_announce);
-
-  lcm::LCM lcm_;
-  uav_nav_lcm::AnnounceReceiver receiver_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
 };
 
 }  // namespace node

@@ -89,9 +89,8 @@ StepOutcome outcomeOf(const uav_nav_msgs::EpisodeStep& m) {
   o.episode_id = m.episode_id;
   o.step = m.step;
   o.reward = static_cast<float>(m.reward);
-  o.reward_terms = {static_cast<float>(m.reward_goal), static_cast<float>(m.reward_collision),
-                    static_cast<float>(m.reward_stability), static_cast<float>(m.reward_smoothness),
-                    static_cast<float>(m.reward_progress)};
+  o.reward_terms = uav_nav_lcm::rewardTermArray(m.reward_goal, m.reward_collision, m.reward_stability,
+                                                 m.reward_smoothness, m.reward_progress);
   o.collided = m.collided;
   o.terminated = m.terminated;
   o.truncated = m.truncated;
@@ -763,11 +762,10 @@ void PolicyRos::onAnnouncedLoad(const uav_nav_lcm::AnnounceInfo& info) {
 
 // ---- construction -------------------------------------------------------------------------------
 
-std::unique_ptr<AnnounceFollower> PolicyRos::makeFollower() const {
+std::unique_ptr<uav_nav_lcm::AnnounceFollower> PolicyRos::makeFollower() const {
   if (!params_.stream) return nullptr;
-  return std::make_unique<AnnounceFollower>(params_.lcm_url, lcm_key_,
-                                            uav_nav_lcm::policyChannel(params_.lcm_channel_prefix),
-                                            params_.producer_id);
+  return std::make_unique<uav_nav_lcm::AnnounceFollower>(
+      params_.lcm_url, lcm_key_, uav_nav_lcm::policyChannel(params_.lcm_channel_prefix), params_.producer_id);
 }
 
 std::unique_ptr<LoadedPolicy> PolicyRos::initialModel() {

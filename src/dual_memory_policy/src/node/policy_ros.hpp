@@ -20,6 +20,7 @@
 
 #include "dual_memory_policy/policy_swap.hpp"
 #include "dual_memory_policy/sampler.hpp"
+#include "uav_nav_lcm/announce_follower.hpp"
 
 #include <geometry_msgs/TwistStamped.h>
 #include <nav_msgs/Odometry.h>
@@ -130,7 +131,7 @@ class PolicyRos {
   void onAnnouncedLoad(const uav_nav_lcm::AnnounceInfo& info);
 
   // ---- construction ----
-  std::unique_ptr<AnnounceFollower> makeFollower() const;
+  std::unique_ptr<uav_nav_lcm::AnnounceFollower> makeFollower() const;
   // ~weights, or with ~stream and no ~weights the file of the trainer's first announce.
   std::unique_ptr<LoadedPolicy> initialModel();
 
@@ -141,7 +142,7 @@ class PolicyRos {
   PolicyNodeParams params_;
   std::string odom_frame_, base_stabilized_frame_;
   uav_nav_lcm::Key lcm_key_;                    // ~stream only
-  std::unique_ptr<AnnounceFollower> follower_;  // ~stream only; before swap_ (initialModel)
+  std::unique_ptr<uav_nav_lcm::AnnounceFollower> follower_;  // ~stream only; before swap_ (initialModel)
   int stream_lstm_dim_ = -1;  // fixed by the first announced model; constructor, then reload thread
   ModelSwap<LoadedPolicy> swap_;
   GaussianSampler sampler_;

@@ -20,7 +20,9 @@
 #include <lcm/lcm-cpp.hpp>
 #include <uavnav/rollout_chunk.hpp>
 
+#include "uav_nav_lcm/end_reason.hpp"
 #include "uav_nav_lcm/envelope.hpp"
+#include "uav_nav_lcm/reward_terms.hpp"
 #include "uav_nav_lcm/sealed_publisher.hpp"
 
 namespace uav_nav_lcm {
@@ -28,18 +30,7 @@ namespace uav_nav_lcm {
 // rollout_chunk.schema_version (the envelope and the announce keep kSchemaVersion).
 constexpr int16_t kChunkSchemaVersion = 2;
 constexpr int kActDim = 4;
-constexpr int kNumTerms = 5;
 constexpr int kMaxChunkSteps = 32;
-
-// rollout_chunk.end_reason
-enum class EndReason : int8_t {
-  kNone = 0,
-  kReachedGoal = 1,
-  kCrashed = 2,
-  kOutOfBounds = 3,
-  kTimeLimit = 4,
-  kProducer = 5,  // the producer ended the episode (e.g. an external reset): truncation
-};
 
 // How an episode ended, carried by the chunk that ends it (rollout_chunk.end_outcome and
 // end_position). The outcome numbers are the simulator's (uav_sim::EpisodeOutcome); this library
@@ -57,7 +48,7 @@ struct StepRecord {
   float log_prob = 0.0f;
   float value = 0.0f;
   float reward = 0.0f;  // raw
-  std::array<float, kNumTerms> reward_terms{};  // goal, collision, stability, smoothness, progress
+  RewardTermArray reward_terms{};  // rewardTermArray()
   bool collided = false;
   bool terminated = false;
   bool truncated = false;

@@ -15,6 +15,7 @@
 
 #include <uavnav/producer_status.hpp>
 
+#include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/sealed_publisher.hpp"
 
 namespace uav_nav_lcm {
@@ -35,6 +36,9 @@ struct QuotaWait {
   }
   bool operator!=(const QuotaWait& o) const { return !(*this == o); }
 };
+
+// The wait of a producer whose gate's quota is used up; last_sequence: of its last chunk sent.
+QuotaWait quotaWait(const QuotaGate& gate, int64_t last_sequence);
 
 class StatusReporter {
  public:

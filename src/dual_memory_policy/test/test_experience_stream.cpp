@@ -3,6 +3,8 @@
 // the step quota, version changes mid-episode, broken episodes; and the announced-file loader.
 #include "experience_streamer.hpp"
 
+#include "dual_memory_policy/announced_weights.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -3,8 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "dual_memory_policy/weight_file.hpp"
-#include "uav_nav_lcm/envelope.hpp"
+#include "dual_memory_policy/announced_weights.hpp"
 
 namespace rollout_worker {
 
@@ -69,14 +68,13 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
 
 RolloutWorker::~RolloutWorker() = default;
 
-std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& path, const lcmp::Digest& sha256,
-                                                           int32_t version, std::string* error) const {
+std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const lcmp::AnnounceInfo& info, std::string* error) const {
   auto refuse = [&](const std::string& why) -> std::unique_ptr<Loaded> {
-    if (error != nullptr) *error = path + ": " + why;
+    if (error != nullptr) *error = info.path + ": " + why;
     return nullptr;
   };
   try {
-    const dmp::WeightFile wf = dmp::WeightFile::loadAnnounced(path, lcmp::toHex(sha256.data(), sha256.size()), version);
+    const dmp::WeightFile wf = dmp::loadAnnouncedWeights(info, lstm_dim_);
     const dmp::ModelConfig& c = wf.config();
     for (int i = 0; i < dmp::kActDim; ++i) {
       if (std::abs(c.action_limits[static_cast<size_t>(i)] - limits_[static_cast<size_t>(i)]) > 1e-6f) {
@@ -88,14 +86,9 @@ std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& pa
       return refuse("model t_max " + std::to_string(c.t_max) + " is shorter than the episodes (" +
                     std::to_string(params_.sim.reward.t_max_steps) + " steps)");
     }
-    const int lstm_dim = c.hasLstm() ? c.lstm_hidden : 0;
-    if (lstm_dim_ >= 0 && lstm_dim != lstm_dim_) {
-      return refuse("LSTM size " + std::to_string(lstm_dim) + " differs from the running model's " +
-                    std::to_string(lstm_dim_));
-    }
     auto loaded = std::make_unique<Loaded>();
     loaded->policy = std::make_unique<dmp::PolicyBatch>(wf, num_envs_);
-    loaded->lstm_dim = lstm_dim;
+    loaded->lstm_dim = c.lstmStateSize();
     return loaded;
   } catch (const dmp::WeightFileError& e) {  // names the path itself
     if (error != nullptr) *error = e.what();
@@ -114,7 +107,7 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   } else if (loaded_matches_gate_) {
     return AnnounceOutcome::kIgnored;
   }
-  std::unique_ptr<Loaded> loaded = load(info.path, info.sha256, info.version, error);
+  std::unique_ptr<Loaded> loaded = load(info, error);
   if (!loaded) {
     ++stats_.refusals;
     return AnnounceOutcome::kRefused;

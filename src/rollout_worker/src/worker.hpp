@@ -130,8 +130,7 @@ class RolloutWorker {
 
  private:
   struct Loaded;
-  std::unique_ptr<Loaded> load(const std::string& path, const uav_nav_lcm::Digest& sha256, int32_t version,
-                               std::string* error) const;
+  std::unique_ptr<Loaded> load(const uav_nav_lcm::AnnounceInfo& info, std::string* error) const;
   void buildObservations();
   void policyStep();  // memory (h, c) before the step saved, outputs in out_
   // Ends env i's episode in its writer and the statistics; the simulator's end (a terminal or

@@ -45,6 +45,8 @@ struct ModelConfig {
   float reference_tolerance = 1e-4f;
 
   bool hasLstm() const { return variant == Variant::kLstm || variant == Variant::kDual; }
+  // Floats in each of the LSTM's h and c (rollout_chunk.lstm_dim); 0 without an LSTM.
+  int lstmStateSize() const { return hasLstm() ? lstm_hidden : 0; }
   bool hasTransformer() const {
     return variant == Variant::kTransformer || variant == Variant::kDual;
   }

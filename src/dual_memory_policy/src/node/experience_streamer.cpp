@@ -7,18 +7,6 @@ namespace dual_memory_policy {
 namespace node {
 namespace lcmp = uav_nav_lcm;
 
-WeightFile loadAnnouncedWeights(const lcmp::AnnounceInfo& info, int lstm_dim) {
-  WeightFile wf = WeightFile::loadAnnounced(
-      info.path, lcmp::toHex(info.sha256.data(), info.sha256.size()), info.version);
-  const ModelConfig& c = wf.config();
-  const int file_lstm = c.hasLstm() ? c.lstm_hidden : 0;
-  if (lstm_dim >= 0 && file_lstm != lstm_dim) {
-    throw std::runtime_error(info.path + ": LSTM size " + std::to_string(file_lstm) +
-                             " differs from the streamed model's " + std::to_string(lstm_dim));
-  }
-  return wf;
-}
-
 // ---- ExperienceStream ---------------------------------------------------------------------------
 
 ExperienceStream::ExperienceStream(int64_t producer_id, int64_t run_id, Sink sink,

@@ -11,7 +11,6 @@
 
 #include "node_logic.hpp"
 
-#include "dual_memory_policy/weight_file.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
 #include "uav_nav_lcm/producer_status.hpp"
@@ -58,12 +57,6 @@ struct StreamCounters {
   uint64_t breaks = 0;       // steps whose outcome never arrived: their episode is abandoned
   uint64_t adoptions = 0;    // announced versions flown
 };
-
-// Reads the announced file once, checks its SHA-256 against the announce and gives the same
-// bytes to WeightFile::fromBytes (every loader check, the reference replay included); the file
-// must hold the announced version and 371 inputs, and an LSTM of lstm_dim (-1: any). Throws
-// std::runtime_error naming the fault.
-WeightFile loadAnnouncedWeights(const uav_nav_lcm::AnnounceInfo& info, int lstm_dim);
 
 // Join, chunking and quota of one vehicle's experience. Per new observation stamp the node calls
 // observe() (once), then, unless the observation is terminal, mayAct(); if that says yes it steps

@@ -1,5 +1,7 @@
 #include "policy_ros.hpp"
 
+#include "dual_memory_policy/announced_weights.hpp"
+
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <ros/callback_queue_interface.h>
 
@@ -129,7 +131,7 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
 
   const LoadedPolicy& model = *swap_.current();
   active_version_ = model.policy.config().policy_version;
-  const int lstm = model.policy.config().hasLstm() ? model.policy.config().lstm_hidden : 0;
+  const int lstm = model.policy.config().lstmStateSize();
   record_.lstm_h_before.resize(static_cast<size_t>(lstm));
   record_.lstm_c_before.resize(static_cast<size_t>(lstm));
 
@@ -397,7 +399,7 @@ void PolicyRos::adoptPendingModel() {
     ++counters_.memory_resets;
     memory_rule_.memoryReset();
   }
-  const size_t lstm = c.hasLstm() ? static_cast<size_t>(c.lstm_hidden) : 0;
+  const auto lstm = static_cast<size_t>(c.lstmStateSize());
   record_.lstm_h_before.resize(lstm);
   record_.lstm_c_before.resize(lstm);
   if (stream_ && model.announced) stream_->onPolicyAdopted(*model.announced, static_cast<int>(lstm));
@@ -731,7 +733,7 @@ void PolicyRos::onCollectRetired(const ros::SteadyTimerEvent&) { swap_.collectRe
 std::unique_ptr<LoadedPolicy> PolicyRos::loadAnnounced(const uav_nav_lcm::AnnounceInfo& info) {
   auto model = std::make_unique<LoadedPolicy>(loadAnnouncedWeights(info, stream_lstm_dim_), info.path);
   const ModelConfig& c = model->policy.config();
-  if (stream_lstm_dim_ < 0) stream_lstm_dim_ = c.hasLstm() ? c.lstm_hidden : 0;
+  if (stream_lstm_dim_ < 0) stream_lstm_dim_ = c.lstmStateSize();
   model->announced = AnnouncedVersion{info.session_id, info.version, info.quota};
   return model;
 }

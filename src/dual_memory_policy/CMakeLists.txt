@@ -19,7 +19,6 @@ catkin_package(
   DEPENDS EIGEN3)
 
 # ---- dual_memory_policy_core: ROS-free (Eigen + OpenSSL) ---------------------------------------
-# (sources added by the core section)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_library(dual_memory_policy_core
@@ -149,8 +148,7 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_policy_allocation dual_memory_policy_test_data)
 endif()
 
-
-# ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
+# ---- policy_node: thin roscpp wrapper, its ROS-free logic test, integration rostests -------------
 # experience_streamer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
 add_library(dual_memory_policy_ros
   src/node/node_logic.cpp

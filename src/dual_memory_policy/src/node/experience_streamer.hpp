@@ -1,4 +1,4 @@
-// The policy node as a training producer (issue 4, producer 1; docs/training_ros.md): in
+// The policy node as a training producer (docs/training_ros.md): in
 // explore mode with the simulator in lockstep it joins each policy step with the outcome the
 // simulator reports with the next observation (the `episode` message of that stamp), streams
 // the steps as rollout_chunk messages over LCM, follows the trainer's policy_announce messages

@@ -104,8 +104,8 @@ class WallThrottle {
   uint64_t suppressed_ = 0, reported_suppressed_ = 0;
 };
 
-// One policy step, as the experience stream to the trainer (rollout_chunk over LCM, added by the
-// trainer issue) needs it. Sized once per model; filling it allocates nothing.
+// One policy step, as the experience stream to the trainer (rollout_chunk over LCM) needs it.
+// Sized once per model; filling it allocates nothing.
 struct StepRecord {
   int64_t stamp_ns = 0;            // stamp of the scan this step answers
   uint64_t policy_version = 0;

@@ -20,7 +20,6 @@ struct RolloutWorker::Loaded {
 
 namespace {
 
-
 uint64_t simSeed(const WorkerParams& p) {
   // Workers of one run differ by producer id; 1000003 keeps their seed ranges apart for ~1M
   // episodes each.
@@ -136,8 +135,6 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   policy_ = std::move(loaded->policy);
   // The curriculum stage's goal radius (0: the configured one), from each env's next episode.
   batch_->setGoalRadius(info.goal_radius_m);
-  curriculum_stage_ = info.curriculum_stage;
-  session_id_ = info.session_id;
   version_ = info.version;
   loaded_matches_gate_ = true;
   ++stats_.adoptions;

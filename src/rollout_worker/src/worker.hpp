@@ -119,14 +119,6 @@ class RolloutWorker {
 
   const WorkerStats& stats() const { return stats_; }
   int32_t policyVersion() const { return version_; }
-  int16_t curriculumStage() const { return curriculum_stage_; }
-  int64_t sessionId() const { return session_id_; }
-  bool hasPolicy() const { return policy_ != nullptr; }
-  int numEnvs() const { return num_envs_; }
-  const uav_sim::BatchSimulator& batch() const { return *batch_; }
-  const dual_memory_policy::PolicyBatch* policy() const { return policy_.get(); }
-  // The observation of env i as the last tick fed it to the policy.
-  const dual_memory_policy::Observation& observation(int i) const { return obs_[static_cast<size_t>(i)]; }
 
  private:
   struct Loaded;
@@ -153,10 +145,8 @@ class RolloutWorker {
   std::array<float, dual_memory_policy::kActDim> limits_{};
   dual_memory_policy::GaussianSampler sampler_;
   uav_nav_lcm::QuotaGate gate_;
-  // What is loaded: the gate's (session, version) once onAnnounce succeeded.
-  int64_t session_id_ = 0;
+  // What is loaded: the gate's version once onAnnounce succeeded.
   int32_t version_ = -1;
-  int16_t curriculum_stage_ = 0;
   bool loaded_matches_gate_ = false;
 
   std::shared_ptr<uav_nav_lcm::SequenceCounter> sequence_;

@@ -149,7 +149,6 @@ void ChunkWriter::emit(float bootstrap_value, EndReason reason, const EpisodeEnd
   chunk_.bootstrap_value = bootstrap_value;
   chunk_.sequence = sequence_->next();
   sink_(chunk_);
-  ++chunks_emitted_;
   held_ = 0;
   chunk_.obs.clear();
   chunk_.u.clear();

@@ -19,9 +19,6 @@ class Linear {
   // weight: (out, in) row-major as torch stores it; bias: (out).
   Linear(const float* weight, const float* bias, int out_size, int in_size);
 
-  int inSize() const { return in_size_; }
-  int outSize() const { return out_size_; }
-
   // out (out, N) = W (out, in) * in (in, N) + b.
   void forward(const Eigen::Ref<const Eigen::MatrixXf>& in,
                Eigen::Ref<Eigen::MatrixXf> out) const noexcept;

@@ -34,7 +34,6 @@ class LstmCell {
     c_.setZero();
   }
 
-  int hiddenSize() const { return static_cast<int>(h_.rows()); }
   void reset(int stream) noexcept {
     h_.col(stream).setZero();
     c_.col(stream).setZero();

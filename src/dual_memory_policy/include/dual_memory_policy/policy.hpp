@@ -47,7 +47,6 @@ class PolicyBatch {
   PolicyBatch& operator=(const PolicyBatch&) = delete;
 
   const ModelConfig& config() const { return config_; }
-  int numStreams() const { return num_streams_; }
 
   // Fresh memory (LSTM state zero, empty key/value windows, position 0) for all / one stream.
   void reset() noexcept;

@@ -179,10 +179,6 @@ void ExperienceStream::terminalValue(float value) {
   ++counters_.episodes;
 }
 
-void ExperienceStream::abandonPending() {
-  if (pending_) breakEpisode();
-}
-
 void ExperienceStream::breakEpisode() {
   ++counters_.breaks;
   if (pending_) {

@@ -105,8 +105,6 @@ class ExperienceStream {
   void acted(const StepRecord& rec);
   // V(terminal observation) for a truncated episode (kAwaitsBootstrap).
   void terminalValue(float value);
-  // The step just taken cannot be streamed (non-finite output, no episode information).
-  void abandonPending();
   // Emits every held step (shutdown); episodes in flight are closed by the trainer's timeout.
   void flush();
 

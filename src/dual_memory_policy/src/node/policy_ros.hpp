@@ -83,10 +83,6 @@ class PolicyRos {
   PolicyRos(const PolicyRos&) = delete;
   PolicyRos& operator=(const PolicyRos&) = delete;
 
-  // The last policy step (control thread): what the experience stream will send.
-  const StepRecord& lastStep() const { return record_; }
-  const PolicyCounters& counters() const { return counters_; }
-
  private:
   struct OdomSample {
     ros::Time stamp;

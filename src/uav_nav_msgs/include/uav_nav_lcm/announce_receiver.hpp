@@ -53,7 +53,6 @@ class AnnounceReceiver {
 
   std::optional<AnnounceInfo> latest() const;
   AnnounceCounters counters() const;
-  const std::string& channel() const { return channel_; }
 
  private:
   void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);

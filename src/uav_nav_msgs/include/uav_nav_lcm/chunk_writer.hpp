@@ -115,7 +115,6 @@ class ChunkWriter {
   bool inEpisode() const { return in_episode_; }
   int64_t episodeId() const { return episode_id_; }
   int32_t episodeStep() const { return step_; }
-  int64_t chunksEmitted() const { return chunks_emitted_; }
 
  private:
   void emit(float bootstrap_value, EndReason reason, const EpisodeEnd& end = EpisodeEnd{});
@@ -131,7 +130,6 @@ class ChunkWriter {
   int64_t episode_id_ = 0;
   int32_t step_ = 0;
   int32_t memory_start_ = 0;
-  int64_t chunks_emitted_ = 0;
 };
 
 // Sink that seals each chunk in a signed_envelope and publishes it on <prefix>ROLLOUT.

@@ -35,7 +35,6 @@ class SealedPublisher {
   bool publish(int64_t session_id, const std::vector<uint8_t>& payload);
   int64_t published() const { return published_.load(); }
   int64_t failures() const { return failures_.load(); }
-  const std::string& channel() const { return channel_; }
 
  private:
   lcm::LCM* lcm_;

@@ -8,11 +8,11 @@
 #include <cerrno>
 #include <cstdlib>
 #include <memory>
-#include <random>
 #include <vector>
 
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/weight_file.hpp"
+#include "policy_test_data.hpp"
 
 extern "C" {
 void* __libc_malloc(size_t size);
@@ -79,25 +79,17 @@ class AllocationWindow {
   }
 };
 
-std::vector<float> randomObservations(int rows, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::vector<float> obs(static_cast<size_t>(rows) * dmp::kObsDim);
-  for (float& v : obs) v = unit(rng);
-  return obs;
-}
-
 class AllocationTest : public ::testing::TestWithParam<std::string> {
  protected:
   dmp::WeightFile load() {
-    return dmp::WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/" + GetParam() + ".uavw");
+    return dmp::WeightFile::load(dmp::test::dataFile(GetParam()));
   }
 };
 
 TEST_P(AllocationTest, test_single_stream_step_and_reset_allocate_nothing) {
   const dmp::WeightFile file = load();
   const int steps = file.config().t_max + 50;  // through the memory horizon
-  const std::vector<float> obs = randomObservations(steps, 1);
+  const std::vector<float> obs = dmp::test::uniformObservations(steps, 1);
   dmp::Policy policy(file);
   float checksum = 0.0f;
   AllocationWindow window;
@@ -114,7 +106,7 @@ TEST_P(AllocationTest, test_batched_step_of_16_streams_allocates_nothing) {
   const dmp::WeightFile file = load();
   constexpr int kStreams = 16;
   const int steps = file.config().t_max + 10;
-  const std::vector<float> obs = randomObservations(kStreams, 2);
+  const std::vector<float> obs = dmp::test::uniformObservations(kStreams, 2);
   dmp::PolicyBatch batch(file, kStreams);
   std::vector<dmp::PolicyOutput> out(kStreams);
   AllocationWindow window;
@@ -134,7 +126,7 @@ TEST_P(AllocationTest, test_value_pass_and_memory_takeover_of_16_streams_allocat
   const dmp::WeightFile other = dmp::WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/" +
                                                       GetParam() + "_seed8.uavw");
   constexpr int kStreams = 16;
-  const std::vector<float> obs = randomObservations(kStreams, 3);
+  const std::vector<float> obs = dmp::test::uniformObservations(kStreams, 3);
   dmp::PolicyBatch a(file, kStreams), b(other, kStreams);
   std::vector<dmp::PolicyOutput> out(kStreams);
   AllocationWindow window;

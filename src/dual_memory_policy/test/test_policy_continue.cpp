@@ -9,43 +9,23 @@
 
 #include <cmath>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/weight_file.hpp"
+#include "policy_test_data.hpp"
 
 namespace dmp = dual_memory_policy;
 
 namespace {
 
+using dmp::test::maxAbsDiff;
+using dmp::test::shapedObservations;
+
 std::string dataPath(const std::string& name) { return std::string(DMP_TEST_DATA_DIR) + "/" + name; }
 
 dmp::WeightFile load(const std::string& model) { return dmp::WeightFile::load(dataPath(model + ".uavw")); }
-
-std::vector<float> randomObservations(int rows, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::normal_distribution<float> normal(0.0f, 0.5f);
-  std::vector<float> obs(static_cast<size_t>(rows) * dmp::kObsDim);
-  for (int r = 0; r < rows; ++r) {
-    for (int i = 0; i < dmp::kObsDim; ++i) obs[r * dmp::kObsDim + i] = i < 360 ? unit(rng) : normal(rng);
-  }
-  return obs;
-}
-
-// Largest difference of mean, log_std, value and gate; infinite if only one gate is NaN.
-float maxAbsDiff(const dmp::PolicyOutput& a, const dmp::PolicyOutput& b) {
-  float m = std::fabs(a.value - b.value);
-  for (int i = 0; i < dmp::kActDim; ++i) {
-    m = std::max(m, std::fabs(a.mean[i] - b.mean[i]));
-    m = std::max(m, std::fabs(a.log_std[i] - b.log_std[i]));
-  }
-  if (std::isnan(a.gate_mean) != std::isnan(b.gate_mean)) return INFINITY;
-  if (!std::isnan(a.gate_mean)) m = std::max(m, std::fabs(a.gate_mean - b.gate_mean));
-  return m;
-}
 
 class ContinueTest : public ::testing::TestWithParam<std::string> {};
 
@@ -126,7 +106,7 @@ TEST_P(ContinueTest, test_batched_continue_equals_independent_single_streams) {
   const int n = static_cast<int>(lengths.size());
   const int after = 30;
   const int total = 600 + after;
-  const std::vector<float> obs = randomObservations(total * n, 21);
+  const std::vector<float> obs = shapedObservations(total * n, 21);
   auto row = [&](int t, int s) { return obs.data() + (static_cast<size_t>(t) * n + s) * dmp::kObsDim; };
 
   dmp::PolicyBatch old_batch(old_file, n);
@@ -171,7 +151,7 @@ TEST_P(ContinueTest, test_batched_continue_equals_independent_single_streams) {
 
 TEST_P(ContinueTest, test_swap_to_the_same_weights_changes_no_output) {
   const dmp::WeightFile file = load(GetParam());
-  const std::vector<float> obs = randomObservations(420, 8);
+  const std::vector<float> obs = shapedObservations(420, 8);
   for (int swap_at : {10, 90, 333}) {
     dmp::Policy run(file), swapped(file), next(file);
     float max_diff = 0.0f;
@@ -191,7 +171,7 @@ TEST_P(ContinueTest, test_swap_to_the_same_weights_changes_no_output) {
 TEST_P(ContinueTest, test_evaluate_gives_the_step_outputs_and_leaves_the_memory) {
   const dmp::WeightFile file = load(GetParam());
   const int t_max = file.config().t_max;
-  const std::vector<float> obs = randomObservations(t_max + 20, 6);
+  const std::vector<float> obs = shapedObservations(t_max + 20, 6);
   dmp::Policy plain(file);
   dmp::PolicyBatch probed(file, 1);
   for (int t = 0; t < t_max + 20; ++t) {
@@ -216,7 +196,7 @@ INSTANTIATE_TEST_SUITE_P(AllVariants, ContinueTest,
                                            "dual_concat"));
 
 TEST(ContinueLayouts, test_a_memory_that_cannot_serve_the_model_starts_fresh) {
-  const std::vector<float> obs = randomObservations(200, 3);
+  const std::vector<float> obs = shapedObservations(200, 3);
   struct Case {
     std::string from, to;
     bool kept;
@@ -239,7 +219,7 @@ TEST(ContinueLayouts, test_a_memory_that_cannot_serve_the_model_starts_fresh) {
 // 350 then steps exactly as one that ran the new weights from the episode start (its keys and
 // values at the last W-1 steps depend only on the last n_layers*(W-1) observations).
 TEST(ContinueLayouts, test_rebuilt_rings_equal_a_run_of_the_new_weights_from_the_start) {
-  const std::vector<float> obs = randomObservations(420, 12);
+  const std::vector<float> obs = shapedObservations(420, 12);
   dmp::Policy old_run(load("transformer")), taken_over(load("transformer_seed8")),
       full_run(load("transformer_seed8")), fresh(load("transformer_seed8"));
   for (int t = 0; t < 350; ++t) {

@@ -3,47 +3,22 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/weight_file.hpp"
+#include "policy_test_data.hpp"
 
 namespace dmp = dual_memory_policy;
 
 namespace {
 
-std::string dataFile(const std::string& model) {
-  return std::string(DMP_TEST_DATA_DIR) + "/" + model + ".uavw";
-}
+using dmp::test::dataFile;
+using dmp::test::maxAbsDiff;
+using dmp::test::shapedObservations;
 
 class ParityTest : public ::testing::TestWithParam<std::string> {};
-
-// Raw observations shaped like DESIGN 4.2 (ranges in [0, 1], small other terms).
-std::vector<float> randomObservations(int rows, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::normal_distribution<float> normal(0.0f, 0.5f);
-  std::vector<float> obs(static_cast<size_t>(rows) * dmp::kObsDim);
-  for (int r = 0; r < rows; ++r) {
-    for (int i = 0; i < dmp::kObsDim; ++i) {
-      obs[r * dmp::kObsDim + i] = i < 360 ? unit(rng) : normal(rng);
-    }
-  }
-  return obs;
-}
-
-float maxAbsDiff(const dmp::PolicyOutput& a, const dmp::PolicyOutput& b) {
-  float m = std::fabs(a.value - b.value);
-  for (int i = 0; i < dmp::kActDim; ++i) {
-    m = std::max(m, std::fabs(a.mean[i] - b.mean[i]));
-    m = std::max(m, std::fabs(a.log_std[i] - b.log_std[i]));
-  }
-  if (std::isnan(a.gate_mean) != std::isnan(b.gate_mean)) return INFINITY;
-  if (!std::isnan(a.gate_mean)) m = std::max(m, std::fabs(a.gate_mean - b.gate_mean));
-  return m;
-}
 
 TEST_P(ParityTest, test_streaming_outputs_match_torch_reference_within_1e4) {
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile(GetParam()));
@@ -73,7 +48,7 @@ TEST_P(ParityTest, test_streaming_outputs_match_torch_reference_within_1e4) {
 
 TEST_P(ParityTest, test_memory_changes_outputs_only_for_memory_variants) {
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile(GetParam()));
-  const std::vector<float> obs = randomObservations(2, 5);
+  const std::vector<float> obs = shapedObservations(2, 5);
   dmp::Policy policy(file);
   policy.step(obs.data());
   const dmp::PolicyOutput second_with_history = policy.step(obs.data() + dmp::kObsDim);
@@ -93,7 +68,7 @@ TEST_P(ParityTest, test_batched_streams_equal_independent_single_streams) {
   dmp::PolicyBatch batch(file, kStreams);
   std::vector<std::unique_ptr<dmp::Policy>> singles;
   for (int s = 0; s < kStreams; ++s) singles.push_back(std::make_unique<dmp::Policy>(file));
-  const std::vector<float> obs = randomObservations(steps * kStreams, 9);
+  const std::vector<float> obs = shapedObservations(steps * kStreams, 9);
   std::vector<dmp::PolicyOutput> out(kStreams);
   float max_diff = 0.0f;
   for (int t = 0; t < steps; ++t) {
@@ -118,7 +93,7 @@ TEST_P(ParityTest, test_batched_streams_equal_independent_single_streams) {
 TEST_P(ParityTest, test_memory_resets_itself_after_t_max_steps) {
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile(GetParam()));
   const int t_max = file.config().t_max;
-  const std::vector<float> obs = randomObservations(t_max + 2, 3);
+  const std::vector<float> obs = shapedObservations(t_max + 2, 3);
   dmp::Policy long_run(file);
   for (int t = 0; t < t_max; ++t) long_run.step(obs.data() + t * dmp::kObsDim);
   EXPECT_EQ(long_run.stepIndex(), t_max);
@@ -137,7 +112,7 @@ TEST_P(ParityTest, test_log_std_is_clamped_and_gate_reported_only_with_gate) {
   const dmp::ModelConfig& c = file.config();
   const float* raw = file.data("actor_logstd");
   dmp::Policy policy(file);
-  const std::vector<float> obs = randomObservations(1, 1);
+  const std::vector<float> obs = shapedObservations(1, 1);
   const dmp::PolicyOutput out = policy.step(obs.data());
   for (int i = 0; i < dmp::kActDim; ++i) {
     EXPECT_EQ(out.log_std[i], std::min(std::max(raw[i], c.log_std_min), c.log_std_max));
@@ -156,7 +131,7 @@ TEST_P(ParityTest, test_log_std_is_clamped_and_gate_reported_only_with_gate) {
 TEST_P(ParityTest, test_lstm_state_is_exposed_for_memory_variants_and_zero_after_reset) {
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile(GetParam()));
   dmp::Policy policy(file);
-  const std::vector<float> obs = randomObservations(1, 2);
+  const std::vector<float> obs = shapedObservations(1, 2);
   policy.step(obs.data());
   if (!file.config().hasLstm()) {
     EXPECT_EQ(policy.lstmHidden().size(), 0);

@@ -5,27 +5,18 @@
 
 #include <atomic>
 #include <memory>
-#include <random>
 #include <thread>
 #include <vector>
 
 #include "dual_memory_policy/policy_swap.hpp"
+#include "policy_test_data.hpp"
 
 namespace dmp = dual_memory_policy;
 
 namespace {
 
-std::string dataFile(const std::string& model) {
-  return std::string(DMP_TEST_DATA_DIR) + "/" + model + ".uavw";
-}
-
-std::vector<float> randomObservations(int rows, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::vector<float> obs(static_cast<size_t>(rows) * dmp::kObsDim);
-  for (float& v : obs) v = unit(rng);
-  return obs;
-}
+using dmp::test::dataFile;
+using dmp::test::uniformObservations;
 
 bool sameOutput(const dmp::PolicyOutput& a, const dmp::PolicyOutput& b) {
   return a.mean == b.mean && a.log_std == b.log_std && a.value == b.value &&
@@ -33,7 +24,7 @@ bool sameOutput(const dmp::PolicyOutput& a, const dmp::PolicyOutput& b) {
 }
 
 TEST(PolicySwap, test_swap_mid_stream_continues_the_memory_with_the_new_model) {
-  const std::vector<float> obs = randomObservations(80, 4);
+  const std::vector<float> obs = uniformObservations(80, 4);
   dmp::PolicySwap swap(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("dual_gate"))));
   dmp::Policy old_run(dmp::WeightFile::load(dataFile("dual_gate")));
   for (int t = 0; t < 50; ++t) {
@@ -65,7 +56,7 @@ TEST(PolicySwap, test_swap_mid_stream_continues_the_memory_with_the_new_model) {
 }
 
 TEST(PolicySwap, test_offered_model_with_its_own_memory_takes_the_current_memory_instead) {
-  const std::vector<float> obs = randomObservations(10, 5);
+  const std::vector<float> obs = uniformObservations(10, 5);
   const dmp::WeightFile file = dmp::WeightFile::load(dataFile("dual_gate"));
   dmp::PolicySwap swap(std::make_unique<dmp::Policy>(file));
   dmp::Policy no_swap(file);
@@ -85,7 +76,7 @@ TEST(PolicySwap, test_offered_model_with_its_own_memory_takes_the_current_memory
 }
 
 TEST(PolicySwap, test_swap_to_another_memory_layout_starts_fresh) {
-  const std::vector<float> obs = randomObservations(10, 6);
+  const std::vector<float> obs = uniformObservations(10, 6);
   dmp::PolicySwap swap(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("lstm"))));
   for (int t = 0; t < 5; ++t) swap.current()->step(obs.data() + t * dmp::kObsDim);
   swap.offer(std::make_unique<dmp::Policy>(dmp::WeightFile::load(dataFile("dual_gate"))));

@@ -54,7 +54,10 @@ install(TARGETS dual_memory_policy_core policy_replay
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- reference weight files for the tests and the benchmark ---------------------------------------
-# One per variant/fusion, from the torch exporter (random parity init), made by every build.
+# Two per variant/fusion (seeds 7 and 8), from the torch exporter (random parity init), made by
+# every build, and the torch reference of swaps between the two mid-episode
+# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
+# generated uavnav LCM types) for a chunk that starts at a swap.
 set(DMP_TEST_DATA ${CMAKE_CURRENT_BINARY_DIR}/test_data)
 set(DMP_TRAINER_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../ppo_trainer/src)
 set(DMP_TRAINER_PY
@@ -62,24 +65,6 @@ set(DMP_TRAINER_PY
   ${DMP_TRAINER_SRC}/ppo_trainer/model.py
   ${DMP_TRAINER_SRC}/ppo_trainer/weights.py)
 set(DMP_TEST_FILES)
-foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
-  if(model MATCHES "^dual_(.*)$")
-    set(args --variant dual --fusion ${CMAKE_MATCH_1})
-  else()
-    set(args --variant ${model})
-  endif()
-  set(out ${DMP_TEST_DATA}/${model}.uavw)
-  add_custom_command(OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
-            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 7 --out ${out}
-    DEPENDS ${DMP_TRAINER_PY}
-    COMMENT "exporting reference weights ${model}.uavw with ppo_trainer.export")
-  list(APPEND DMP_TEST_FILES ${out})
-endforeach()
-# A second file per model (seed 8) and the torch reference of swaps between the two mid-episode
-# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
-# generated uavnav LCM types) for a chunk that starts at a swap.
 set(DMP_SWAP_CASES)
 foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
   if(model MATCHES "^dual_(.*)$")
@@ -87,23 +72,30 @@ foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
   else()
     set(args --variant ${model})
   endif()
-  set(other ${DMP_TEST_DATA}/${model}_seed8.uavw)
-  add_custom_command(OUTPUT ${other}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
-            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 8 --out ${other}
-    DEPENDS ${DMP_TRAINER_PY}
-    COMMENT "exporting reference weights ${model}_seed8.uavw with ppo_trainer.export")
+  foreach(seed 7 8)
+    if(seed EQUAL 7)
+      set(name ${model}.uavw)
+    else()
+      set(name ${model}_seed${seed}.uavw)
+    endif()
+    add_custom_command(OUTPUT ${DMP_TEST_DATA}/${name}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
+              ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed ${seed}
+              --out ${DMP_TEST_DATA}/${name}
+      DEPENDS ${DMP_TRAINER_PY}
+      COMMENT "exporting reference weights ${name} with ppo_trainer.export")
+    list(APPEND DMP_TEST_FILES ${DMP_TEST_DATA}/${name})
+  endforeach()
   set(cases ${DMP_TEST_DATA}/swap_${model}_in.npy ${DMP_TEST_DATA}/swap_${model}_out.npy)
   add_custom_command(OUTPUT ${cases}
     COMMAND ${CMAKE_COMMAND} -E env
             PYTHONPATH=${DMP_TRAINER_SRC}:${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}
             ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
-            ${DMP_TEST_DATA}/${model}.uavw ${other} ${DMP_TEST_DATA}/swap_${model}
-    DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${other} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
-            ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
+            ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw ${DMP_TEST_DATA}/swap_${model}
+    DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw
+            ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
     COMMENT "computing the torch reference of weight swaps mid-episode (${model})")
-  list(APPEND DMP_TEST_FILES ${other})
   list(APPEND DMP_SWAP_CASES ${cases})
 endforeach()
 # log N(u; mean, sigma) cases computed by torch.distributions.Normal

@@ -19,17 +19,15 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 from pathlib import Path
 from typing import Dict, List
 
 import numpy as np
-import pytest
 
-from ppo_trainer import evaluate
 from ppo_trainer.trainer import Trainer, TrainerConfig
+from worker_process import find_worker, new_key_file, stop_worker
 
 UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "40"))
 SEEDS = (101, 102, 103, 104, 105)
@@ -37,15 +35,6 @@ EVAL_STEPS = 4096
 EASY_WORLD = ["--layouts=0", "--sim.world.length_m=8", "--sim.world.goal_x_m=6.5",
               "--sim.world.obstacle_density_per_m2=0", "--sim.reward.goal_radius_m=1.0",
               "--sim.reward.t_max_steps=120"]
-
-
-def find_worker() -> Path:
-    """The built rollout_worker (ppo_trainer.evaluate.find_worker: $ROLLOUT_WORKER or a devel
-    space on CMAKE_PREFIX_PATH, which the test runner sources)."""
-    try:
-        return Path(evaluate.find_worker())
-    except evaluate.EvaluationError as e:
-        pytest.fail(str(e))
 
 
 def score(worker: Path, weights: str, key_file: str, prefix: str) -> List[Dict[str, float]]:
@@ -66,8 +55,7 @@ def score(worker: Path, weights: str, key_file: str, prefix: str) -> List[Dict[s
 
 def test_fast_path_training_raises_return_far_beyond_the_untrained_spread(tmp_path: Path) -> None:
     worker = find_worker()
-    key_file = tmp_path / "hmac.key"
-    key_file.write_text(os.urandom(32).hex())
+    key_file = new_key_file(tmp_path)
     prefix = f"RWLEARN{os.getpid()}_"
     cfg = TrainerConfig(variant="dual", out_dir=str(tmp_path / "run"), key_file=str(key_file),
                         channel_prefix=prefix, total_steps=10**9, seed=0, resume=False,
@@ -84,12 +72,7 @@ def test_fast_path_training_raises_return_far_beyond_the_untrained_spread(tmp_pa
     try:
         trainer.run(max_updates=UPDATES, on_update=lambda r: rows.append(r.row))
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            _, err = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            _, err = proc.communicate()
+        err = stop_worker(proc)
         trainer.close()
     assert proc.returncode == 0, err
     assert len(rows) == UPDATES, err

@@ -14,15 +14,14 @@ import time
 from pathlib import Path
 
 from ppo_trainer.trainer import Trainer, TrainerConfig
-from test_learning_fast_path import find_worker
+from worker_process import find_worker, new_key_file
 
 UPDATES = 4
 
 
 def test_workers_losing_a_fifth_of_their_chunks_still_feed_update_after_update(tmp_path: Path) -> None:
     worker = find_worker()
-    key_file = tmp_path / "hmac.key"
-    key_file.write_text(os.urandom(32).hex())
+    key_file = new_key_file(tmp_path)
     prefix = f"RWLOSS{os.getpid()}_"
     cfg = TrainerConfig(variant="mlp", out_dir=str(tmp_path / "run"), key_file=str(key_file), channel_prefix=prefix,
                         steps_per_update=512, expected_producers=2, stall_timeout_s=600.0, resume=False,

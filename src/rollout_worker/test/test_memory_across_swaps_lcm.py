@@ -13,7 +13,6 @@ that the rebuild must apply to the raw observations it kept.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import threading
 import time
@@ -24,7 +23,7 @@ import lcm
 
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.trainer import Trainer, TrainerConfig
-from test_learning_fast_path import find_worker
+from worker_process import find_worker, new_key_file, stop_worker
 
 URL = os.environ.get("UAVNAV_LCM_URL", codec.DEFAULT_URL)
 ENVS = 4
@@ -70,8 +69,7 @@ class ChunkListener:
 
 def test_worker_memory_spans_swaps_past_step_300_and_the_trainer_replays_it_exactly(tmp_path: Path) -> None:
     worker = find_worker()
-    key_file = tmp_path / "hmac.key"
-    key_file.write_text(os.urandom(32).hex())
+    key_file = new_key_file(tmp_path)
     prefix = f"SWAPMEM{os.getpid()}_"
     cfg = TrainerConfig(variant="dual", out_dir=str(tmp_path / "run"), key_file=str(key_file), lcm_url=URL,
                         channel_prefix=prefix, steps_per_update=STEPS_PER_UPDATE, total_steps=10**9, seed=0,
@@ -89,12 +87,7 @@ def test_worker_memory_spans_swaps_past_step_300_and_the_trainer_replays_it_exac
         trainer.run(max_updates=UPDATES, on_update=lambda r: rows.append(r.row),
                     should_stop=lambda: time.monotonic() > deadline)
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            _, err = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            _, err = proc.communicate()
+        err = stop_worker(proc)
         trainer.close()
         chunks = listener.close()
     diffs = [r["max_log_prob_diff"] for r in rows]

@@ -18,7 +18,7 @@ from typing import List
 import pytest
 import torch
 
-from test_learning_fast_path import find_worker
+from worker_process import find_worker, new_key_file
 
 ROOT = Path(__file__).resolve().parents[3]
 URL = "udpm://239.255.76.67:7668?ttl=0&recv_buf_size=8388608"
@@ -70,8 +70,7 @@ def processes_with(text: str) -> List[int]:
 @pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
 def test_trainer_and_worker_started_by_hand_stop_cleanly(tmp_path: Path, sig: signal.Signals) -> None:
     worker = find_worker()
-    key_file = tmp_path / "hmac.key"
-    key_file.write_text(os.urandom(32).hex())
+    key_file = new_key_file(tmp_path)
     prefix = f"RWSTOP{os.getpid()}_{sig.name}_"
     run_dir = tmp_path / "run"
     trainer = subprocess.Popen([sys.executable, "-m", "ppo_trainer.trainer", "--config", str(trainer_yaml(tmp_path)),

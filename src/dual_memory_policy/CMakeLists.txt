@@ -19,7 +19,6 @@ catkin_package(
   DEPENDS EIGEN3)
 
 # ---- dual_memory_policy_core: ROS-free (Eigen + OpenSSL) ---------------------------------------
-# (sources added by the core section)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_library(dual_memory_policy_core
@@ -32,6 +31,8 @@ add_library(dual_memory_policy_core
   src/core/observation.cpp
 )
 target_include_directories(dual_memory_policy_core PUBLIC include)
+# uav_nav_lcm/hex.hpp only (header-only): the core links nothing of uav_nav_msgs.
+target_include_directories(dual_memory_policy_core PRIVATE ${uav_nav_msgs_INCLUDE_DIRS})
 target_include_directories(dual_memory_policy_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_core PUBLIC OpenSSL::Crypto PRIVATE nlohmann_json::nlohmann_json)
 # The kernels (linear.cpp, attention_layer.cpp) are AVX2/FMA (x86-64-v3, present on every
@@ -53,7 +54,10 @@ install(TARGETS dual_memory_policy_core policy_replay
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- reference weight files for the tests and the benchmark ---------------------------------------
-# One per variant/fusion, from the torch exporter (random parity init), made by every build.
+# Two per variant/fusion (seeds 7 and 8), from the torch exporter (random parity init), made by
+# every build, and the torch reference of swaps between the two mid-episode
+# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
+# generated uavnav LCM types) for a chunk that starts at a swap.
 set(DMP_TEST_DATA ${CMAKE_CURRENT_BINARY_DIR}/test_data)
 set(DMP_TRAINER_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../ppo_trainer/src)
 set(DMP_TRAINER_PY
@@ -61,24 +65,6 @@ set(DMP_TRAINER_PY
   ${DMP_TRAINER_SRC}/ppo_trainer/model.py
   ${DMP_TRAINER_SRC}/ppo_trainer/weights.py)
 set(DMP_TEST_FILES)
-foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
-  if(model MATCHES "^dual_(.*)$")
-    set(args --variant dual --fusion ${CMAKE_MATCH_1})
-  else()
-    set(args --variant ${model})
-  endif()
-  set(out ${DMP_TEST_DATA}/${model}.uavw)
-  add_custom_command(OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
-            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 7 --out ${out}
-    DEPENDS ${DMP_TRAINER_PY}
-    COMMENT "exporting reference weights ${model}.uavw with ppo_trainer.export")
-  list(APPEND DMP_TEST_FILES ${out})
-endforeach()
-# A second file per model (seed 8) and the torch reference of swaps between the two mid-episode
-# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
-# generated uavnav LCM types) for a chunk that starts at a swap.
 set(DMP_SWAP_CASES)
 foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
   if(model MATCHES "^dual_(.*)$")
@@ -86,23 +72,30 @@ foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
   else()
     set(args --variant ${model})
   endif()
-  set(other ${DMP_TEST_DATA}/${model}_seed8.uavw)
-  add_custom_command(OUTPUT ${other}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
-            ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed 8 --out ${other}
-    DEPENDS ${DMP_TRAINER_PY}
-    COMMENT "exporting reference weights ${model}_seed8.uavw with ppo_trainer.export")
+  foreach(seed 7 8)
+    if(seed EQUAL 7)
+      set(name ${model}.uavw)
+    else()
+      set(name ${model}_seed${seed}.uavw)
+    endif()
+    add_custom_command(OUTPUT ${DMP_TEST_DATA}/${name}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${DMP_TEST_DATA}
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DMP_TRAINER_SRC}
+              ${PYTHON_EXECUTABLE} -m ppo_trainer.export ${args} --init random --seed ${seed}
+              --out ${DMP_TEST_DATA}/${name}
+      DEPENDS ${DMP_TRAINER_PY}
+      COMMENT "exporting reference weights ${name} with ppo_trainer.export")
+    list(APPEND DMP_TEST_FILES ${DMP_TEST_DATA}/${name})
+  endforeach()
   set(cases ${DMP_TEST_DATA}/swap_${model}_in.npy ${DMP_TEST_DATA}/swap_${model}_out.npy)
   add_custom_command(OUTPUT ${cases}
     COMMAND ${CMAKE_COMMAND} -E env
             PYTHONPATH=${DMP_TRAINER_SRC}:${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}
             ${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
-            ${DMP_TEST_DATA}/${model}.uavw ${other} ${DMP_TEST_DATA}/swap_${model}
-    DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${other} ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py
-            ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
+            ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw ${DMP_TEST_DATA}/swap_${model}
+    DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw
+            ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
     COMMENT "computing the torch reference of weight swaps mid-episode (${model})")
-  list(APPEND DMP_TEST_FILES ${other})
   list(APPEND DMP_SWAP_CASES ${cases})
 endforeach()
 # log N(u; mean, sigma) cases computed by torch.distributions.Normal
@@ -138,7 +131,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp src/core/linear.cpp
     src/core/attention_layer.cpp
     src/core/model_config.cpp src/core/weight_file.cpp src/core/policy.cpp)
-  target_include_directories(test_policy_allocation PRIVATE include)
+  target_include_directories(test_policy_allocation PRIVATE include ${uav_nav_msgs_INCLUDE_DIRS})
   target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(test_policy_allocation OpenSSL::Crypto nlohmann_json::nlohmann_json gtest_main)
   target_compile_options(test_policy_allocation PRIVATE ${DMP_KERNEL_OPTIONS} -UNDEBUG)
@@ -147,8 +140,7 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_policy_allocation dual_memory_policy_test_data)
 endif()
 
-
-# ---- policy_node section: thin roscpp wrapper, its ROS-free logic test, integration rostests ----
+# ---- policy_node: thin roscpp wrapper, its ROS-free logic test, integration rostests -------------
 # experience_streamer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
 add_library(dual_memory_policy_ros
   src/node/node_logic.cpp

@@ -1,12 +1,9 @@
 #include "worker.hpp"
 
-#include <algorithm>
-#include <climits>
 #include <cmath>
 #include <stdexcept>
 
-#include "dual_memory_policy/weight_file.hpp"
-#include "uav_nav_lcm/envelope.hpp"
+#include "dual_memory_policy/announced_weights.hpp"
 
 namespace rollout_worker {
 
@@ -23,7 +20,6 @@ struct RolloutWorker::Loaded {
 
 namespace {
 
-
 uint64_t simSeed(const WorkerParams& p) {
   // Workers of one run differ by producer id; 1000003 keeps their seed ranges apart for ~1M
   // episodes each.
@@ -39,14 +35,6 @@ std::unique_ptr<uav_sim::BatchSimulator> makeBatch(const WorkerParams& p) {
     list.push_back({p.layouts[static_cast<size_t>(j) % p.layouts.size()], p.seed + static_cast<uint64_t>(j)});
   }
   return std::make_unique<uav_sim::BatchSimulator>(p.sim, p.num_envs, std::move(list));
-}
-
-lcmp::EndReason endReasonOf(uav_sim::EpisodeOutcome o) {
-  if (o == uav_sim::EpisodeOutcome::kReachedGoal) return lcmp::EndReason::kReachedGoal;
-  if (uav_sim::isCrash(o)) return lcmp::EndReason::kCrashed;
-  if (uav_sim::isOutOfBounds(o)) return lcmp::EndReason::kOutOfBounds;
-  if (o == uav_sim::EpisodeOutcome::kTimeout) return lcmp::EndReason::kTimeLimit;
-  throw std::logic_error("rollout_worker: the episode has not ended");
 }
 
 }  // namespace
@@ -79,14 +67,13 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
 
 RolloutWorker::~RolloutWorker() = default;
 
-std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& path, const lcmp::Digest& sha256,
-                                                           int32_t version, std::string* error) const {
+std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const lcmp::AnnounceInfo& info, std::string* error) const {
   auto refuse = [&](const std::string& why) -> std::unique_ptr<Loaded> {
-    if (error != nullptr) *error = path + ": " + why;
+    if (error != nullptr) *error = info.path + ": " + why;
     return nullptr;
   };
   try {
-    const dmp::WeightFile wf = dmp::WeightFile::loadAnnounced(path, lcmp::toHex(sha256.data(), sha256.size()), version);
+    const dmp::WeightFile wf = dmp::loadAnnouncedWeights(info, lstm_dim_);
     const dmp::ModelConfig& c = wf.config();
     for (int i = 0; i < dmp::kActDim; ++i) {
       if (std::abs(c.action_limits[static_cast<size_t>(i)] - limits_[static_cast<size_t>(i)]) > 1e-6f) {
@@ -98,14 +85,9 @@ std::unique_ptr<RolloutWorker::Loaded> RolloutWorker::load(const std::string& pa
       return refuse("model t_max " + std::to_string(c.t_max) + " is shorter than the episodes (" +
                     std::to_string(params_.sim.reward.t_max_steps) + " steps)");
     }
-    const int lstm_dim = c.hasLstm() ? c.lstm_hidden : 0;
-    if (lstm_dim_ >= 0 && lstm_dim != lstm_dim_) {
-      return refuse("LSTM size " + std::to_string(lstm_dim) + " differs from the running model's " +
-                    std::to_string(lstm_dim_));
-    }
     auto loaded = std::make_unique<Loaded>();
     loaded->policy = std::make_unique<dmp::PolicyBatch>(wf, num_envs_);
-    loaded->lstm_dim = lstm_dim;
+    loaded->lstm_dim = c.lstmStateSize();
     return loaded;
   } catch (const dmp::WeightFileError& e) {  // names the path itself
     if (error != nullptr) *error = e.what();
@@ -124,7 +106,7 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   } else if (loaded_matches_gate_) {
     return AnnounceOutcome::kIgnored;
   }
-  std::unique_ptr<Loaded> loaded = load(info.path, info.sha256, info.version, error);
+  std::unique_ptr<Loaded> loaded = load(info, error);
   if (!loaded) {
     ++stats_.refusals;
     return AnnounceOutcome::kRefused;
@@ -153,8 +135,6 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   policy_ = std::move(loaded->policy);
   // The curriculum stage's goal radius (0: the configured one), from each env's next episode.
   batch_->setGoalRadius(info.goal_radius_m);
-  curriculum_stage_ = info.curriculum_stage;
-  session_id_ = info.session_id;
   version_ = info.version;
   loaded_matches_gate_ = true;
   ++stats_.adoptions;
@@ -167,13 +147,7 @@ int64_t RolloutWorker::quotaRemaining() const { return loaded_matches_gate_ ? ga
 
 std::optional<lcmp::QuotaWait> RolloutWorker::waiting() const {
   if (!loaded_matches_gate_ || gate_.remaining() > 0) return std::nullopt;
-  lcmp::QuotaWait w;
-  w.session_id = gate_.sessionId();
-  w.version = gate_.version();
-  w.quota = static_cast<int32_t>(std::min<int64_t>(gate_.quota(), INT32_MAX));
-  w.steps = gate_.used();
-  w.last_sequence = sequence_->peek() - 1;
-  return w;
+  return lcmp::quotaWait(gate_, sequence_->peek() - 1);
 }
 
 void RolloutWorker::buildObservations() {
@@ -260,7 +234,7 @@ int RolloutWorker::tick() {
     if (batch_->idle(i) || last.done()) {
       // Terminal observation: its value is this tick's; the batch step below resets the env
       // (or leaves it idle when a fixed episode list is used up).
-      if (!batch_->idle(i)) endEpisode(i, endReasonOf(last.outcome), last.terminated ? 0.0f : out_[s].value);
+      if (!batch_->idle(i)) endEpisode(i, lcmp::simulatorEndReason(last), last.terminated ? 0.0f : out_[s].value);
       setpoints_.row(i).setZero();
       continue;
     }
@@ -286,9 +260,8 @@ int RolloutWorker::tick() {
     rec.log_prob = log_prob_[s];
     rec.value = out_[s].value;
     rec.reward = static_cast<float>(info.reward.total());
-    rec.reward_terms = {static_cast<float>(info.reward.goal), static_cast<float>(info.reward.collision),
-                        static_cast<float>(info.reward.stability), static_cast<float>(info.reward.smoothness),
-                        static_cast<float>(info.reward.progress)};
+    const uav_sim::RewardTerms& r = info.reward;
+    rec.reward_terms = lcmp::rewardTermArray(r.goal, r.collision, r.stability, r.smoothness, r.progress);
     rec.collided = info.collided;
     rec.terminated = info.terminated;
     rec.truncated = info.truncated;
@@ -301,7 +274,7 @@ int RolloutWorker::tick() {
     metrics_[s].addStep(info, batch_->env(i).state());
     stats_.collisions += info.collided ? 1 : 0;
     // A termination needs no value: end it now so that its chunk leaves with this tick.
-    if (info.terminated) endEpisode(i, endReasonOf(info.outcome), 0.0f);
+    if (info.terminated) endEpisode(i, lcmp::simulatorEndReason(info), 0.0f);
     ++steps;
   }
   ++stats_.ticks;
@@ -336,10 +309,8 @@ void RolloutWorker::finish() {
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::StepInfo& last = batch_->env(i).lastStep();
     const float v = out_[static_cast<size_t>(i)].value;
-    if (last.terminated) {
-      endEpisode(i, endReasonOf(last.outcome), 0.0f);
-    } else if (last.truncated) {
-      endEpisode(i, lcmp::EndReason::kTimeLimit, v);
+    if (last.done()) {
+      endEpisode(i, lcmp::simulatorEndReason(last), last.terminated ? 0.0f : v);
     } else {
       endEpisode(i, lcmp::EndReason::kProducer, v);
     }

@@ -152,12 +152,20 @@ def bench_export(variant: str, repeats: int) -> None:
     bench("trainer.export.reference_sequence_s", q, "s")
 
 
+def _number(text: str) -> object:
+    """A numeric updates.csv value as float; text columns (lost_by_producer "1:0 2:0") as is."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def real_run(run_dir: str) -> None:
     """Summary of a finished scripts/train.sh run from its logs/updates.csv. Rates start at
     the end of the first update (workers starting and loading their first weights before it)."""
     import csv
     with open(os.path.join(run_dir, "logs", "updates.csv"), newline="") as f:
-        rows = [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
+        rows = [{k: _number(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
     if len(rows) < 3:
         raise SystemExit(f"bench_trainer: {run_dir} has {len(rows)} updates, need at least 3")
     first, last, later = rows[0], rows[-1], rows[1:]

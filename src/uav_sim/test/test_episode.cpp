@@ -7,8 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 
 namespace uav_sim {
@@ -151,40 +153,42 @@ TEST(Episode, DistanceProgressUsesTheRealDistanceAtTheTerminalStep) {
   EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.15);
 }
 
+// Flies `steps` control steps at `sp` from a reset of the empty corridor and checks every step's
+// progress term: k (d_{t-1} - d_t) minus cost(position), d as progressDistance measures it.
+// Returns the largest height error |z - z_goal| flown.
+double checkProgressTerm(const SimConfig& config, uint64_t seed, const Setpoint& sp, int steps,
+                         const std::function<double(const Eigen::Vector3d&)>& cost) {
+  const CustomEpisode ep = emptyCorridor();
+  Simulator sim(config);
+  sim.reset(ep, seed);
+  double prev_d = progressDistance(config.reward, sim.state().position_m - ep.goal_m);
+  double max_error = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    sim.setSetpoint(sp);
+    const StepInfo& last = sim.step();
+    const Eigen::Vector3d p = sim.state().position_m;
+    const double d = progressDistance(config.reward, p - ep.goal_m);
+    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) - cost(p), 1e-9);
+    prev_d = d;
+    max_error = std::max(max_error, std::abs(p.z() - ep.goal_m.z()));
+  }
+  return max_error;
+}
+
 TEST(Episode, TimeCostIsChargedEveryStepInTheProgressTerm) {
-  CustomEpisode ep = emptyCorridor();
   SimConfig config;
   config.reward.progress_time_cost = 0.5;
-  Simulator sim(config);
-  sim.reset(ep, 44);
-  double prev_d = (sim.state().position_m - ep.goal_m).norm();
-  for (int k = 0; k < 20; ++k) {
-    sim.setSetpoint(Setpoint{0.0, 0.0, 0.0, 0.0});  // hovering is no longer free
-    const StepInfo& last = sim.step();
-    const double d = (sim.state().position_m - ep.goal_m).norm();
-    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) - 0.5, 1e-9);
-    prev_d = d;
-  }
+  // Hovering is no longer free.
+  checkProgressTerm(config, 44, Setpoint{0.0, 0.0, 0.0, 0.0}, 20, [](const Eigen::Vector3d&) { return 0.5; });
 }
 
 TEST(Episode, AltitudeCostIsChargedPerMetreOfHeightError) {
-  CustomEpisode ep = emptyCorridor();
   SimConfig config;
   config.reward.altitude_cost = 2.0;
-  Simulator sim(config);
-  sim.reset(ep, 45);
-  double prev_d = (sim.state().position_m - ep.goal_m).norm();
-  double max_error = 0.0;
-  for (int k = 0; k < 30; ++k) {
-    sim.setSetpoint(Setpoint{0.0, 0.0, 1.0, 0.0});  // climb away from the goal's height
-    const StepInfo& last = sim.step();
-    const Eigen::Vector3d p = sim.state().position_m;
-    const double d = (p - ep.goal_m).norm();
-    const double error = std::abs(p.z() - ep.goal_m.z());
-    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) - 2.0 * error, 1e-9);
-    prev_d = d;
-    max_error = std::max(max_error, error);
-  }
+  const double goal_z = emptyCorridor().goal_m.z();
+  // Climb away from the goal's height.
+  const double max_error = checkProgressTerm(config, 45, Setpoint{0.0, 0.0, 1.0, 0.0}, 30,
+                                             [&](const Eigen::Vector3d& p) { return 2.0 * std::abs(p.z() - goal_z); });
   EXPECT_GT(max_error, 0.5);  // the climb happened, so the cost was exercised
 }
 
@@ -196,19 +200,9 @@ TEST(Episode, CorridorDistanceWeighsTheSidewaysAndHeightError) {
   p.progress_mode = 0;
   EXPECT_NEAR(progressDistance(p, Eigen::Vector3d(-20.0, 0.3, -0.4)), std::sqrt(400.25), 1e-12);
 
-  CustomEpisode ep = emptyCorridor();
   SimConfig config;
   config.reward.progress_mode = 2;
-  Simulator sim(config);
-  sim.reset(ep, 46);
-  double prev_d = progressDistance(config.reward, sim.state().position_m - ep.goal_m);
-  for (int k = 0; k < 20; ++k) {
-    sim.setSetpoint(Setpoint{1.0, 0.5, 0.5, 0.0});
-    const StepInfo& last = sim.step();
-    const double d = progressDistance(config.reward, sim.state().position_m - ep.goal_m);
-    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d), 1e-9);
-    prev_d = d;
-  }
+  checkProgressTerm(config, 46, Setpoint{1.0, 0.5, 0.5, 0.0}, 20, [](const Eigen::Vector3d&) { return 0.0; });
 }
 
 TEST(Episode, NegativeAltitudeCostIsRefused) {

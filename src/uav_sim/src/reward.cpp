@@ -14,6 +14,11 @@ double progressDistance(const RewardParams& p, const Eigen::Vector3d& offset_m) 
   return offset_m.norm();
 }
 
+double goalShapingPotential(const RewardParams& p, double distance_m) {
+  const double u = distance_m / p.goal_shaping_width_m;
+  return p.goal_shaping_coeff * std::exp(-u * u);
+}
+
 RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
   RewardTerms r;
   if (in.reached_goal) {
@@ -31,6 +36,7 @@ RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
   } else {
     r.progress = p.progress_coeff * (in.prev_goal_distance_m - in.goal_distance_m);
   }
+  r.progress += goalShapingPotential(p, in.goal_distance_m) - goalShapingPotential(p, in.prev_goal_distance_m);
   r.progress -= p.progress_time_cost + p.altitude_cost * in.altitude_error_m;
   return r;
 }

@@ -49,6 +49,12 @@ struct Simulator::Impl {
     if (!(c.reward.altitude_cost >= 0.0) || !std::isfinite(c.reward.altitude_cost)) {
       throw std::invalid_argument("reward.altitude_cost must be finite and >= 0");
     }
+    if (!(c.reward.goal_shaping_coeff >= 0.0) || !std::isfinite(c.reward.goal_shaping_coeff)) {
+      throw std::invalid_argument("reward.goal_shaping_coeff must be finite and >= 0");
+    }
+    if (!(c.reward.goal_shaping_width_m > 0.0) || !std::isfinite(c.reward.goal_shaping_width_m)) {
+      throw std::invalid_argument("reward.goal_shaping_width_m must be finite and > 0");
+    }
     if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
       throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
     }

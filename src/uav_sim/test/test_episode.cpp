@@ -205,6 +205,43 @@ TEST(Episode, CorridorDistanceWeighsTheSidewaysAndHeightError) {
   checkProgressTerm(config, 46, Setpoint{1.0, 0.5, 0.5, 0.0}, 20, [](const Eigen::Vector3d&) { return 0.0; });
 }
 
+TEST(Episode, GoalShapingPaysThePotentialDifferenceNearTheGoal) {
+  SimConfig config;
+  config.reward.goal_shaping_coeff = 100.0;
+  config.reward.goal_shaping_width_m = 0.5;
+  CustomEpisode ep = emptyCorridor();
+  ep.goal_m = ep.start_m + Eigen::Vector3d(1.5, 0.0, 0.0);
+  Simulator sim(config);
+  sim.reset(ep, 47);
+  const auto phi = [&](double d) { return 100.0 * std::exp(-(d / 0.5) * (d / 0.5)); };
+  double prev_d = (sim.state().position_m - ep.goal_m).norm();
+  const double d0 = prev_d;
+  double sum_progress = 0.0;
+  StepInfo last;
+  for (int k = 0; k < 200 && !last.done(); ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
+    last = sim.step();
+    const double d = (sim.state().position_m - ep.goal_m).norm();
+    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) + phi(d) - phi(prev_d), 1e-9);
+    EXPECT_NEAR(goalShapingPotential(config.reward, d), phi(d), 1e-12);
+    sum_progress += last.reward.progress;
+    prev_d = d;
+  }
+  ASSERT_TRUE(last.reached_goal);
+  // Telescopes: the shaping adds phi(d_T) - phi(d_0), most of c, to the flight into the goal.
+  EXPECT_NEAR(sum_progress, config.reward.progress_coeff * (d0 - prev_d) + phi(prev_d) - phi(d0), 1e-6);
+  EXPECT_GT(phi(prev_d) - phi(d0), 60.0);
+}
+
+TEST(Episode, InvalidGoalShapingIsRefused) {
+  SimConfig config;
+  config.reward.goal_shaping_coeff = -1.0;
+  EXPECT_THROW(Simulator sim(config), std::invalid_argument);
+  config.reward.goal_shaping_coeff = 1.0;
+  config.reward.goal_shaping_width_m = 0.0;
+  EXPECT_THROW(Simulator sim(config), std::invalid_argument);
+}
+
 TEST(Episode, NegativeAltitudeCostIsRefused) {
   SimConfig config;
   config.reward.altitude_cost = -1.0;

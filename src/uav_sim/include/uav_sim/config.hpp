@@ -109,6 +109,13 @@ struct RewardParams {
   // distance sees a height error only in the last metres (its z share is dz^2 / 2d): without
   // this, nothing holds the altitude and policies leave through the roof or pass over the goal.
   double altitude_cost = 0.0;
+  // Near-goal shaping, added to the progress term as the potential difference
+  // c * (exp(-(d_t / w)^2) - exp(-(d_{t-1} / w)^2)), d as progressDistance measures it. The
+  // linear term pays 10 per metre everywhere, so the last half metre into the goal sphere pays
+  // 5 against the noise of the whole return, and policies hover 0.3-0.6 m from the goal
+  // (docs/training.md); this pays c for that last stretch and telescopes like the linear term.
+  double goal_shaping_coeff = 0.0;
+  double goal_shaping_width_m = 0.5;
   double crash_contact_s = 0.5;        // continuous contact this long -> crash
   double crash_tilt_rad = 60.0 * M_PI / 180.0;
   uint32_t t_max_steps = 600;

@@ -81,6 +81,8 @@ void forEachConfigField(SimConfig& c, Visitor&& visit) {
   visit("reward/gamma", r.gamma);
   visit("reward/progress_time_cost", r.progress_time_cost);
   visit("reward/altitude_cost", r.altitude_cost);
+  visit("reward/goal_shaping_coeff", r.goal_shaping_coeff);
+  visit("reward/goal_shaping_width_m", r.goal_shaping_width_m);
   visit("reward/crash_contact_s", r.crash_contact_s);
   visit("reward/crash_tilt_rad", r.crash_tilt_rad);
   visit("reward/t_max_steps", r.t_max_steps);

@@ -25,6 +25,9 @@ struct RewardInputs {
 // The distance the progress term measures from the vehicle-to-goal offset (progress_mode).
 double progressDistance(const RewardParams& params, const Eigen::Vector3d& offset_m);
 
+// The near-goal shaping potential c * exp(-(d / w)^2) (RewardParams::goal_shaping_coeff).
+double goalShapingPotential(const RewardParams& params, double distance_m);
+
 RewardTerms computeReward(const RewardParams& params, const RewardInputs& in);
 
 }  // namespace uav_sim

@@ -15,7 +15,7 @@ import rostest
 from ppo_trainer import evaluate as ev
 
 COMPARED = ("end_x", "end_y", "end_z", "return", "reward_goal", "reward_collision", "reward_stability",
-            "reward_smoothness", "reward_progress", "start_goal_m")
+            "reward_smoothness", "reward_progress", "start_goal_m", "goal_x", "goal_y", "goal_z")
 
 
 class EvalPathsTest(unittest.TestCase):

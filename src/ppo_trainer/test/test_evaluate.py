@@ -72,6 +72,9 @@ def test_eval_rows_match_the_workers_own_stats_and_fly_the_planned_episodes(weig
         assert math.isnan(float(r["path_efficiency"])) == (r["outcome"] != "success")
         assert float(r["path_length_m"]) > 0.0 and float(r["smoothness_per_m"]) >= 0.0
         assert 0.0 <= float(r["closest_goal_m"]) <= float(r["start_goal_m"]) + 1e-6
+        # The episode's goal: the corridor's goal x and height, y jittered within +-1 m.
+        assert (float(r["goal_x"]), float(r["goal_z"])) == pytest.approx((28.5, 1.5))
+        assert abs(float(r["goal_y"])) <= 1.0
         # A crash or exit costs the crash penalty once, and a floor touch is no collision event.
         if r["outcome"] != "timeout":
             assert float(r["reward_goal"]) == -200.0
@@ -164,7 +167,7 @@ def write_known_csv(path: Path) -> None:
         for j, (outcome, steps, coll, eff, smooth) in enumerate(KNOWN):
             w.writerow([j, j % 6, 1000000 + j, outcome, 1.0, 0.0, 1.5, steps, -10.0 * j, -200.0, 0.0, 0.0, 0.0,
                         190.0 - 10.0 * j, coll, 27.0, 30.0, "" if eff is None else eff, smooth,
-                        0.2 if outcome == "success" else 0.5 + j])
+                        0.2 if outcome == "success" else 0.5 + j, 28.5, 0.0, 1.5])
 
 
 def test_bootstrap_summary_of_a_known_csv(tmp_path):

@@ -20,7 +20,7 @@ std::string num(double x) {
 std::string episodesCsvHeader() {
   return "episode_id,layout,seed,outcome,end_x,end_y,end_z,steps,return,reward_goal,reward_collision,"
          "reward_stability,reward_smoothness,reward_progress,collisions,start_goal_m,path_length_m,"
-         "path_efficiency,smoothness_per_m,closest_goal_m";
+         "path_efficiency,smoothness_per_m,closest_goal_m,goal_x,goal_y,goal_z";
 }
 
 std::string episodesCsvRow(const EpisodeRow& row) {
@@ -33,7 +33,7 @@ std::string episodesCsvRow(const EpisodeRow& row) {
   for (const double x : {r.total(), r.goal, r.collision, r.stability, r.smoothness, r.progress}) out += "," + num(x);
   out += "," + std::to_string(s.collisions);
   for (const double x : {(s.goal_m - s.start_m).norm(), s.path_length_m, s.pathEfficiency(), s.smoothness_per_m,
-                         s.closest_goal_m}) {
+                         s.closest_goal_m, s.goal_m.x(), s.goal_m.y(), s.goal_m.z()}) {
     out += "," + num(x);
   }
   return out;

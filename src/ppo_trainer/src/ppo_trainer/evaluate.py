@@ -61,7 +61,7 @@ SET_CHOICES = tuple(EVAL_SETS) + ("all",)
 CSV_COLUMNS = ("episode_id", "layout", "seed", "outcome", "end_x", "end_y", "end_z", "steps", "return",
                "reward_goal", "reward_collision", "reward_stability", "reward_smoothness", "reward_progress",
                "collisions", "start_goal_m", "path_length_m", "path_efficiency", "smoothness_per_m",
-               "closest_goal_m")
+               "closest_goal_m", "goal_x", "goal_y", "goal_z")
 INT_COLUMNS = ("episode_id", "layout", "seed", "steps", "collisions")
 FLOAT_COLUMNS = tuple(c for c in CSV_COLUMNS if c not in INT_COLUMNS and c != "outcome")
 OUTCOMES = OUTCOME_NAMES[1:]  # "none" never ends an episode

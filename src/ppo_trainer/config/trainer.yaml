@@ -35,9 +35,10 @@ ppo:
   clip_vloss: false
 
 # Success-gated goal-radius curriculum (docs/training.md). One stage: the task's 0.3 m from the
-# start. With the near-goal shaping (rollout_worker.yaml) the stages [3, 2, 1, 0.6, 0.3] trained
-# policies to stop at the last large radius (probes K2/K3 against J1); evaluation always flies
-# the full task. A list like [3.0, 2.0, 1.0, 0.6, 0.3] shrinks the sphere as episodes succeed.
+# start. The stages [3, 2, 1, 0.6, 0.3] trained policies that stop where the last large sphere
+# began (probe K3 against J1, two seeds: static success 29 / 54 % against 4 / 15 %). A list like
+# [3.0, 2.0, 1.0, 0.6, 0.3] shrinks the sphere as training episodes succeed; evaluation always
+# flies the full task.
 curriculum:
   goal_radius_m: [0.3]
   advance_success: 0.25   # 0.5 left every probe at 0.6 m, never training on the task's 0.3 m

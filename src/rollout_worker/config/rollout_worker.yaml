@@ -29,5 +29,3 @@ sim:
     t_max_steps: 600
     progress_time_cost: 0.5   # per step: stalling is no longer free (docs/training.md)
     altitude_cost: 1.0        # per step and metre of height error: holds the goal's altitude (docs/training.md)
-    goal_shaping_coeff: 100.0 # near-goal potential 100 exp(-(d / 1 m)^2): pays the last metre into the goal (docs/training.md)
-    goal_shaping_width_m: 1.0

@@ -29,3 +29,5 @@ sim:
     t_max_steps: 600
     progress_time_cost: 0.5   # per step: stalling is no longer free (docs/training.md)
     altitude_cost: 1.0        # per step and metre of height error: holds the goal's altitude (docs/training.md)
+    progress_mode: 2          # progress on |dx| + 3 |(dy, dz)|: sideways and height errors cost 3x (probe M1)
+    progress_lateral_weight: 3.0

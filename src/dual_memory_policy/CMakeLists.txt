@@ -141,11 +141,20 @@ if(CATKIN_ENABLE_TESTING)
 endif()
 
 # ---- policy_node: thin roscpp wrapper, its ROS-free logic test, integration rostests -------------
-# experience_streamer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
-add_library(dual_memory_policy_ros
+# experience_streamer, stream_producer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
+set(DMP_NODE_LOGIC_SOURCES  # ROS-free: the gtest test_node_logic compiles them too
   src/node/node_logic.cpp
+  src/node/scan_sync.cpp
+  src/node/sensor_watch.cpp
+  src/node/answer_rules.cpp
+  src/node/diagnostic_fields.cpp
+  src/node/loaded_policy.cpp)
+add_library(dual_memory_policy_ros
+  ${DMP_NODE_LOGIC_SOURCES}
   src/node/experience_streamer.cpp
+  src/node/stream_producer.cpp
   src/node/policy_params.cpp
+  src/node/ros_conversions.cpp
   src/node/policy_ros.cpp)
 target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core uav_nav_lcm ${catkin_LIBRARIES})
@@ -161,10 +170,15 @@ install(TARGETS policy_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  # node_logic has no ROS headers; this gtest needs no master.
-  catkin_add_gtest(test_node_logic test/test_node_logic.cpp src/node/node_logic.cpp)
+  # The node's decisions have no ROS headers; this gtest needs no master. (uav_nav_lcm: the
+  # stream's StepOutcome in scan_sync.hpp, the announces in loaded_policy.hpp.)
+  catkin_add_gtest(test_node_logic test/test_node_logic.cpp test/test_scan_sync.cpp
+    test/test_sensor_watch.cpp test/test_answer_rules.cpp test/test_diagnostic_fields.cpp
+    ${DMP_NODE_LOGIC_SOURCES})
   target_include_directories(test_node_logic PRIVATE src/node)
-  target_link_libraries(test_node_logic dual_memory_policy_core gtest_main)
+  target_link_libraries(test_node_logic dual_memory_policy_core uav_nav_lcm gtest_main)
+  target_compile_definitions(test_node_logic PRIVATE DMP_TEST_DATA_DIR="${DMP_TEST_DATA}")
+  add_dependencies(test_node_logic dual_memory_policy_test_data)
   # The training producer's logic (experience_streamer has no ROS headers either).
   catkin_add_gtest(test_experience_stream test/test_experience_stream.cpp
     src/node/experience_streamer.cpp src/node/node_logic.cpp)

@@ -1,11 +1,15 @@
-// The policy node's ROS-free decisions (src/node/node_logic.hpp): scan geometry checks, the
-// memory reset rule, latency statistics and the wall-clock throttle.
+// The policy node's ROS-free decisions (src/node/node_logic.hpp): scan and odometry checks, the
+// memory reset rule, the recorded policy step, latency statistics and the wall-clock throttle.
+#include "loaded_policy.hpp"
 #include "node_logic.hpp"
+
+#include "dual_memory_policy/weight_file.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace dual_memory_policy {
 namespace node {
@@ -39,6 +43,23 @@ TEST(ScanGeometry, test_empty_scan_and_bad_range_limits_are_refused) {
   EXPECT_EQ(scanGeometryError(0, -M_PI, kInc, 0.06, 5.0), "no beams");
   EXPECT_NE(scanGeometryError(360, -M_PI, kInc, 0.06, kNaN).find("range"), std::string::npos);
   EXPECT_NE(scanGeometryError(360, -M_PI, kInc, 5.0, 0.06).find("range"), std::string::npos);
+}
+
+TEST(VehicleFromOdometry, test_finite_odometry_is_used_with_its_orientation_normalised) {
+  const auto v = vehicleFromOdometry(Vector3(1, 2, 3), Vector3(0.5, 0, 0), Quaternion(2, 0, 0, 0));
+  ASSERT_TRUE(v.has_value());
+  EXPECT_DOUBLE_EQ(v->orientation.w, 1.0);
+  EXPECT_DOUBLE_EQ(v->position_m.z, 3.0);
+  EXPECT_DOUBLE_EQ(v->linear_velocity_body_mps.x, 0.5);
+}
+
+TEST(VehicleFromOdometry, test_non_finite_values_or_a_zero_quaternion_are_refused) {
+  const Vector3 ok(0, 0, 0);
+  const Quaternion unit(1, 0, 0, 0);
+  EXPECT_FALSE(vehicleFromOdometry(Vector3(kNaN, 0, 0), ok, unit));
+  EXPECT_FALSE(vehicleFromOdometry(ok, Vector3(0, 0, std::numeric_limits<double>::infinity()), unit));
+  EXPECT_FALSE(vehicleFromOdometry(ok, ok, Quaternion(kNaN, 0, 0, 0)));
+  EXPECT_FALSE(vehicleFromOdometry(ok, ok, Quaternion(0, 0, 0, 1e-7)));
 }
 
 EpisodeInfo ep(uint32_t id, uint32_t step, bool done = false) { return EpisodeInfo{id, step, done}; }
@@ -150,6 +171,80 @@ TEST(WallThrottle, test_messages_within_period_are_held_back_and_counted) {
   EXPECT_EQ(t.suppressed(), 2u);
   EXPECT_TRUE(t.ready(t0 + milliseconds(250)));
   EXPECT_EQ(t.suppressed(), 0u);
+}
+
+StepRecord recordFor(const Policy& policy) {
+  StepRecord rec;
+  const auto lstm = static_cast<size_t>(policy.config().lstmStateSize());
+  rec.lstm_h_before.resize(lstm);
+  rec.lstm_c_before.resize(lstm);
+  rec.obs.fill(0.5f);
+  return rec;
+}
+
+TEST(StepAndRecord, test_deterministic_step_records_the_mean_and_its_log_prob) {
+  Policy policy(WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/mlp.uavw"));
+  StepRecord rec = recordFor(policy);
+  EXPECT_TRUE(stepAndRecord(policy, nullptr, rec));
+  EXPECT_EQ(rec.u, rec.mean);
+  EXPECT_FLOAT_EQ(rec.log_prob, gaussianLogProb(rec.mean, rec.mean, rec.log_std));
+  EXPECT_TRUE(rec.lstm_h_before.empty());
+}
+
+TEST(StepAndRecord, test_lstm_state_is_recorded_before_the_step) {
+  Policy policy(WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/lstm.uavw"));
+  StepRecord rec = recordFor(policy);
+  ASSERT_FALSE(rec.lstm_h_before.empty());
+  ASSERT_TRUE(stepAndRecord(policy, nullptr, rec));
+  for (float h : rec.lstm_h_before) EXPECT_EQ(h, 0.0f) << "fresh memory before the first step";
+  const Eigen::VectorXf h_after = policy.lstmHidden();
+  ASSERT_TRUE(stepAndRecord(policy, nullptr, rec));
+  for (Eigen::Index i = 0; i < h_after.size(); ++i) {
+    EXPECT_EQ(rec.lstm_h_before[static_cast<size_t>(i)], h_after[i]);
+  }
+}
+
+TEST(StepAndRecord, test_explore_step_samples_u_and_scores_it) {
+  Policy policy(WeightFile::load(std::string(DMP_TEST_DATA_DIR) + "/mlp.uavw"));
+  GaussianSampler sampler(7);
+  StepRecord rec = recordFor(policy);
+  ASSERT_TRUE(stepAndRecord(policy, &sampler, rec));
+  EXPECT_NE(rec.u, rec.mean);
+  EXPECT_FLOAT_EQ(rec.log_prob, gaussianLogProb(rec.u, rec.mean, rec.log_std));
+}
+
+TEST(SamplerSeed, test_a_given_seed_is_kept_and_zero_draws_one) {
+  EXPECT_EQ(samplerSeed(42), 42u);
+  EXPECT_NE(samplerSeed(0), samplerSeed(0));
+}
+
+TEST(ReloadWeights, test_valid_file_is_accepted_and_offered) {
+  ModelSwap<LoadedPolicy> swap(loadPolicy(std::string(DMP_TEST_DATA_DIR) + "/mlp.uavw"));
+  const std::string path = std::string(DMP_TEST_DATA_DIR) + "/lstm.uavw";
+  const ReloadReply r = reloadWeights(path, false, 0, swap);
+  EXPECT_TRUE(r.success);
+  EXPECT_EQ(r.message.rfind("accepted lstm, ", 0), 0u) << r.message;
+  ASSERT_TRUE(swap.adoptPending());
+  EXPECT_EQ(swap.current()->path, path);
+}
+
+TEST(ReloadWeights, test_bad_file_is_refused_with_the_reason_and_the_flying_version) {
+  ModelSwap<LoadedPolicy> swap(loadPolicy(std::string(DMP_TEST_DATA_DIR) + "/mlp.uavw"));
+  const ReloadReply r = reloadWeights("/nonexistent/policy.uavw", false, 5, swap);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.version, 5u);
+  EXPECT_NE(r.message.find("refused /nonexistent/policy.uavw: "), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("; still flying version 5"), std::string::npos);
+  EXPECT_FALSE(swap.adoptPending());
+}
+
+TEST(ReloadWeights, test_streaming_refuses_every_file) {
+  ModelSwap<LoadedPolicy> swap(loadPolicy(std::string(DMP_TEST_DATA_DIR) + "/mlp.uavw"));
+  const ReloadReply r = reloadWeights(std::string(DMP_TEST_DATA_DIR) + "/lstm.uavw", true, 3, swap);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.version, 3u);
+  EXPECT_NE(r.message.find("streaming (~stream)"), std::string::npos);
+  EXPECT_FALSE(swap.adoptPending());
 }
 
 TEST(AllFinite, test_nan_or_inf_component_is_detected) {

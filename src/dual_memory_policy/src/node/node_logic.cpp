@@ -1,8 +1,11 @@
 #include "node_logic.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 namespace dual_memory_policy {
 namespace node {
@@ -27,6 +30,24 @@ std::string scanGeometryError(int count, double angle_min_rad, double angle_incr
     return buf;
   }
   return "";
+}
+
+std::optional<VehicleView> vehicleFromOdometry(const Vector3& position_m,
+                                               const Vector3& velocity_body_mps,
+                                               const Quaternion& orientation) {
+  auto finite = [](const Vector3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  };
+  const Eigen::Quaterniond q(orientation.w, orientation.x, orientation.y, orientation.z);
+  const double norm = q.norm();
+  if (!finite(position_m) || !finite(velocity_body_mps) || !std::isfinite(norm) || norm < 1e-6) {
+    return std::nullopt;
+  }
+  VehicleView v;
+  v.orientation = q.normalized();
+  v.linear_velocity_body_mps = velocity_body_mps;
+  v.position_m = position_m;
+  return v;
 }
 
 bool EpisodeMemoryRule::needsReset(const std::optional<EpisodeInfo>& episode,
@@ -96,8 +117,31 @@ bool WallThrottle::ready(std::chrono::steady_clock::time_point now) {
   return true;
 }
 
+uint64_t samplerSeed(uint64_t seed) {
+  if (seed != 0) return seed;
+  std::random_device rd;
+  return (static_cast<uint64_t>(rd()) << 32) ^ rd();
+}
+
 bool allFinite(const Action& a) noexcept {
   return std::all_of(a.begin(), a.end(), [](float x) { return std::isfinite(x); });
+}
+
+bool stepAndRecord(Policy& policy, GaussianSampler* sampler, StepRecord& rec) {
+  if (!rec.lstm_h_before.empty()) {
+    Eigen::Map<Eigen::VectorXf>(rec.lstm_h_before.data(), rec.lstm_h_before.size()) =
+        policy.lstmHidden();
+    Eigen::Map<Eigen::VectorXf>(rec.lstm_c_before.data(), rec.lstm_c_before.size()) =
+        policy.lstmCell();
+  }
+  const PolicyOutput out = policy.step(rec.obs);
+  rec.mean = out.mean;
+  rec.log_std = out.log_std;
+  rec.value = out.value;
+  rec.gate_mean = out.gate_mean;
+  rec.u = sampler ? sampler->sample(out) : out.mean;
+  rec.log_prob = gaussianLogProb(rec.u, out.mean, out.log_std);
+  return allFinite(rec.u) && allFinite(out.log_std) && std::isfinite(out.value);
 }
 
 }  // namespace node

@@ -1,9 +1,12 @@
-// The policy node's decisions that need no ROS: which scans are usable, when the memory starts
-// afresh, tick-latency statistics and log throttling. policy_ros.cpp only maps messages onto
-// these; test/test_node_logic.cpp checks them without a master.
+// The policy node's decisions that need no ROS: which scans and odometry are usable, when the
+// memory starts afresh, the policy step as the stream records it, tick-latency statistics and
+// log throttling. policy_ros.cpp only maps messages onto these; test/test_node_logic.cpp checks
+// them without a master. (Matching: scan_sync.hpp; answers: answer_rules.hpp; silence:
+// sensor_watch.hpp.)
 #pragma once
 
 #include "dual_memory_policy/observation.hpp"
+#include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/sampler.hpp"
 
 #include <chrono>
@@ -21,6 +24,12 @@ namespace node {
 // consulted.
 std::string scanGeometryError(int count, double angle_min_rad, double angle_increment_rad,
                               double range_min_m, double range_max_m);
+
+// The vehicle state of an odometry message (orientation normalised), or nullopt if its position,
+// velocity or orientation is not finite or the quaternion is about zero.
+std::optional<VehicleView> vehicleFromOdometry(const Vector3& position_m,
+                                               const Vector3& velocity_body_mps,
+                                               const Quaternion& orientation);
 
 // What the `episode` topic says about the observation being answered.
 struct EpisodeInfo {
@@ -120,10 +129,24 @@ struct StepRecord {
   float value = 0.0f;
   float gate_mean = std::numeric_limits<float>::quiet_NaN();
   std::vector<float> lstm_h_before, lstm_c_before;  // empty without an LSTM
+
+  void sizeLstm(int lstm_state_size) {
+    lstm_h_before.resize(static_cast<size_t>(lstm_state_size));
+    lstm_c_before.resize(static_cast<size_t>(lstm_state_size));
+  }
 };
+
+// ~seed: the seed itself, or for 0 one drawn from the OS.
+uint64_t samplerSeed(uint64_t seed);
 
 // True if every component is finite.
 bool allFinite(const Action& a) noexcept;
+
+// Steps the policy on rec.obs and records the step: the LSTM state before it, mean, log-std,
+// value, gate mean, u (sampled if `sampler`, else the mean) and log N(u; mean, sigma). Returns
+// whether u, log-std and value are all finite. Stamp, version, episode and memory fields are
+// the caller's.
+bool stepAndRecord(Policy& policy, GaussianSampler* sampler, StepRecord& rec);
 
 }  // namespace node
 }  // namespace dual_memory_policy

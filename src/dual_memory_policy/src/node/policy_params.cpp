@@ -132,5 +132,13 @@ std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh) {
   return unknown;
 }
 
+std::string framePrefix(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,
+                        const PolicyNodeParams& params) {
+  if (pnh.hasParam("frame_prefix")) return params.frame_prefix;
+  std::string prefix = nh.getNamespace();
+  while (!prefix.empty() && prefix.front() == '/') prefix.erase(0, 1);
+  return prefix;
+}
+
 }  // namespace node
 }  // namespace dual_memory_policy

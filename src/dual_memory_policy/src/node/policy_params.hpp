@@ -44,6 +44,10 @@ struct PolicyNodeParams {
 // streaming), has the wrong type or is out of range, or if stream is set without explore mode.
 PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh);
 
+// ~frame_prefix, or if unset nh's namespace without its leading slashes.
+std::string framePrefix(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,
+                        const PolicyNodeParams& params);
+
 // Names under pnh's namespace that readPolicyNodeParams does not know (YAML typos).
 std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh);
 

@@ -56,8 +56,8 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 # ---- reference weight files for the tests and the benchmark ---------------------------------------
 # Two per variant/fusion (seeds 7 and 8), from the torch exporter (random parity init), made by
 # every build, and the torch reference of swaps between the two mid-episode
-# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.ppo, which imports the
-# generated uavnav LCM types) for a chunk that starts at a swap.
+# (test_policy_continue.cpp): the trainer's own maths (ppo_trainer.model and .ppo, which imports
+# the generated uavnav LCM types) for a chunk that starts at a swap.
 set(DMP_TEST_DATA ${CMAKE_CURRENT_BINARY_DIR}/test_data)
 set(DMP_TRAINER_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../ppo_trainer/src)
 set(DMP_TRAINER_PY
@@ -95,6 +95,7 @@ foreach(model mlp lstm transformer dual_gate dual_sum dual_concat)
             ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw ${DMP_TEST_DATA}/swap_${model}
     DEPENDS ${DMP_TEST_DATA}/${model}.uavw ${DMP_TEST_DATA}/${model}_seed8.uavw
             ${CMAKE_CURRENT_SOURCE_DIR}/test/torch_swap_cases.py ${DMP_TRAINER_SRC}/ppo_trainer/ppo.py
+            ${DMP_TRAINER_SRC}/ppo_trainer/model.py
     COMMENT "computing the torch reference of weight swaps mid-episode (${model})")
   list(APPEND DMP_SWAP_CASES ${cases})
 endforeach()

@@ -9,7 +9,7 @@ context spans steps of both files. The expected outputs are what the
 trainer computes for a chunk that starts at a swap (ppo.build_batch and ppo.forward): the LSTM
 state before its first step, which is the previous weights' (stale), and the context of the
 episode's previous min(step, 126) observations encoded with the chunk's weights
-(ppo.encode_context, zero-padded on the left with the episode's first step flagged, as
+(PolicyNet.encode_context, zero-padded on the left with the episode's first step flagged, as
 build_batch lays it out), pe of absolute episode steps.
 
 Writes OUT_PREFIX_in.npy, float32 (ROWS, 2 + obs_dim): column 0 = 1 at the episode start,
@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from ppo_trainer.model import OUTPUT_COLUMNS, PolicyNet
-from ppo_trainer.ppo import context_length, encode_context
+from ppo_trainer.ppo import context_length
 from ppo_trainer.weights import load_policy
 
 torch.set_num_threads(1)
@@ -61,7 +61,7 @@ def segment(model: PolicyNet, obs: torch.Tensor, lo: int, hi: int,
         ctx_steps[0, C - k:] = torch.arange(lo - k, lo)
         ctx_starts = torch.zeros(1, C, dtype=torch.bool)
         ctx_starts[0, C - k] = lo - k == 0
-        context = encode_context(model, ctx_obs, ctx_starts, ctx_steps)
+        context = model.encode_context(ctx_obs, ctx_starts, ctx_steps)
     return model(obs[lo:hi][None], starts, steps, state, context)
 
 

@@ -135,6 +135,33 @@ def test_chunk_with_context_reproduces_streaming_outputs(config):
     assert float((no_ctx.value[0] - expected[0][1]).abs().max()) > 1e-4
 
 
+@pytest.mark.parametrize("config", [c for c in CONFIGS if c.has_transformer], ids=config_label)
+def test_context_equals_torchs_layers_over_every_position_across_a_memory_start(config):
+    """encode_context runs each layer only where the next one needs it: the numbers of
+    nn.TransformerEncoderLayer run over every position."""
+    model = make_model(config, seed=3)
+    w, heads = config.window, config.n_heads
+    n = config.n_layers * (w - 1)
+    obs = observations(3, n, seed=0)
+    starts = torch.zeros(3, n, dtype=torch.bool)
+    steps = torch.arange(300 - n, 300).repeat(3, 1)
+    starts[1, 40] = True  # the memory began inside the context (zero-padded before it)
+    steps[1] = torch.clamp(torch.arange(n) - 40, min=0)
+    episode = torch.cumsum(starts.long(), dim=1)
+    t, s = torch.arange(n)[:, None], torch.arange(n)[None, :]
+    allowed = (s <= t) & (s > t - w) & (episode[:, :, None] == episode[:, None, :])
+    mask = (~allowed).repeat_interleave(heads, dim=0)
+    inputs = []
+    with torch.no_grad():
+        x = model.encoder(model.normalise(obs)) + model.pe[steps]
+        for layer in model.transformer.layers:
+            inputs.append(x[:, -(w - 1):])
+            x = layer(x, src_mask=mask)
+    ctx = model.encode_context(obs, starts, steps)
+    assert torch.equal(ctx.starts, starts[:, -(w - 1):])
+    assert torch.allclose(ctx.layer_inputs, torch.stack(inputs), atol=1e-5, rtol=0)
+
+
 def test_context_shorter_than_window_when_episode_began_inside_it():
     config = PolicyConfig(variant="dual", window=16)
     model = make_model(config)

@@ -168,18 +168,3 @@ def test_packed_rows_of_several_episodes_reproduce_the_producer(variant):
         sorted(loose.advantages[loose.train].tolist()))
     max_lp, max_v, _, _ = PPOUpdater(m1, PPOConfig()).check(packed, version=1)
     assert max_lp < 1e-4 and max_v < 1e-4
-
-
-def test_fast_context_equals_the_models_context_across_a_memory_start():
-    from ppo_trainer.ppo import encode_context
-    m = parity_model(PolicyConfig(variant="dual"), 3)
-    n = context_length(m)
-    obs = torch.rand(3, n, 371, generator=torch.Generator().manual_seed(0))
-    starts = torch.zeros(3, n, dtype=torch.bool)
-    steps = torch.arange(300 - n, 300).repeat(3, 1)
-    starts[1, 40] = True  # the memory began inside the context (zero-padded before it)
-    steps[1] = torch.clamp(torch.arange(n) - 40, min=0)
-    a = m.encode_context(obs, starts, steps)
-    b = encode_context(m, obs, starts, steps)
-    assert torch.equal(a.starts, b.starts)
-    assert torch.allclose(a.layer_inputs, b.layer_inputs, atol=1e-5, rtol=0)

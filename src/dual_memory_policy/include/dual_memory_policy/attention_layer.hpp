@@ -50,7 +50,7 @@ class StreamingEncoderLayer {
   void forwardInPlace(Eigen::Ref<Eigen::MatrixXf> x, const int* slot, const int* count) noexcept;
 
   // Full-sequence form over m consecutive steps of one stream, as torch computes a chunk's
-  // context (ppo.encode_context): x (d, m) holds the layer's inputs at positions
+  // context (PolicyNet.encode_context): x (d, m) holds the layer's inputs at positions
   // [first, first + m), the last m before the stream's next step; nothing before `first` is
   // attended to. The keys/values of the last min(m, W-1) positions go to their ring slots
   // (position % W), and the layer's outputs at the last n_out positions replace those columns

@@ -67,7 +67,7 @@ class PolicyBatch {
   // rebuilt with these weights from the stream's last min(position, n_layers*(W-1)) raw
   // observations, pe of their positions:
   // exactly the keys/values a full-sequence forward of these weights over those observations
-  // gives, which is how the trainer rebuilds a chunk's context (ppo.encode_context). Costs
+  // gives, which is how the trainer rebuilds a chunk's context (PolicyNet.encode_context). Costs
   // that many encoder + layer evaluations per stream. Returns false, with every stream
   // reset, if prev's memory cannot serve this model (no or another LSTM size, a shorter
   // observation history); an MLP takes over any memory.

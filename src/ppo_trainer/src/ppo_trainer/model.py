@@ -1,10 +1,11 @@
 """The policy model family of docs/model.md (DESIGN 4.5): one definition, two forms.
 
-`PolicyNet.forward` is the full-sequence form used for training (torch's own nn.LSTM and
-nn.TransformerEncoder maths, banded causal mask with episode boundaries, optional context for a
-chunk that starts mid-episode). `PolicyNet.step` is the streaming form, one observation at a
-time with the LSTM state and per-layer key/value ring buffers: the algorithm the C++ core
-mirrors. Both give the same numbers (tests/test_model.py).
+`PolicyNet.forward` is the full-sequence form used for training (nn.LSTM's and
+nn.TransformerEncoderLayer's maths, banded causal mask with episode boundaries, optional context
+for a chunk that starts mid-episode). `PolicyNet.step` is the streaming form, one observation
+at a time with the LSTM state and per-layer key/value ring buffers: the algorithm the C++ core
+mirrors. Both share the encoder, the layers' post-norm maths and the fusion, and give the same
+numbers (tests/test_model.py).
 
 Run `python -m ppo_trainer.model --params` for the parameter count of every variant.
 """
@@ -243,29 +244,47 @@ class PolicyNet(nn.Module):
         _orthogonal(self.critic, 1.0)
         nn.init.constant_(self.actor_logstd, self.config.log_std_init)
 
-    # ----- shared pieces -----
+    # ----- pieces of both forms: a vector (one step) or (B, T, .) rows -----
     def normalise(self, obs: Tensor) -> Tensor:
         clip = self.config.obs_clip
         return torch.clamp((obs - self.obs_mean) / self.obs_std, -clip, clip)
 
+    def encode(self, obs: Tensor) -> Tensor:
+        """e_t: the normalised observation through the encoder MLP."""
+        x = self.normalise(obs)
+        for m in self.encoder:
+            x = _linear(m, x) if isinstance(m, nn.Linear) else m(x)
+        return x
+
     def clamped_log_std(self) -> Tensor:
         return torch.clamp(self.actor_logstd, self.config.log_std_min, self.config.log_std_max)
 
-    def _fuse(self, h_lstm: Optional[Tensor], h_trans: Optional[Tensor]) -> Tuple[Tensor, Optional[Tensor]]:
-        """Returns h and the gate g (or None)."""
+    def _fuse(self, e: Tensor, h_lstm: Optional[Tensor], h_trans: Optional[Tensor]
+              ) -> Tuple[Tensor, Optional[Tensor]]:
+        """The heads' input h and the gate g (None without a gate)."""
         c = self.config
+        if c.variant == "mlp":
+            return e, None
         if c.variant == "lstm":
             return h_lstm, None
         if c.variant == "transformer":
             return h_trans, None
-        p_l = self.proj_lstm(h_lstm)
-        p_t = self.proj_trans(h_trans)
-        if c.fusion == "gate":
-            g = torch.sigmoid(self.gate(torch.cat([p_l, p_t], dim=-1)))
-            return g * p_l + (1.0 - g) * p_t, g
+        p_l = _linear(self.proj_lstm, h_lstm)
+        p_t = _linear(self.proj_trans, h_trans)
         if c.fusion == "sum":
             return p_l + p_t, None
-        return F.relu(self.fuse(torch.cat([p_l, p_t], dim=-1))), None
+        both = torch.cat([p_l, p_t], dim=-1)
+        if c.fusion == "concat":
+            return F.relu(_linear(self.fuse, both)), None
+        g = torch.sigmoid(_linear(self.gate, both))
+        # g*pL + (1-g)*pT written as the C++ core computes it.
+        return p_t + g * (p_l - p_t), g
+
+    def _attention_mask(self, key_starts: Tensor, n_queries: int) -> Tensor:
+        """(B*heads, Q, S) bool, True where attention is blocked (batch-major, as nn.MultiheadAttention
+        takes it)."""
+        c = self.config
+        return (~_band_allowed(key_starts, c.window, n_queries)).repeat_interleave(c.n_heads, dim=0)
 
     # ----- full-sequence form -----
     def forward(self, obs: Tensor, starts: Tensor, steps: Tensor,
@@ -278,17 +297,14 @@ class PolicyNet(nn.Module):
         `encode_context` for chunks that start mid-episode."""
         c = self.config
         starts = starts.to(torch.bool)
-        e = self.encoder(self.normalise(obs))
+        e = self.encode(obs)
         h_lstm = h_trans = None
         final_state = None
         if c.has_lstm:
             h_lstm, final_state = self._lstm_full(e, starts, lstm_state)
         if c.has_transformer:
             h_trans = self._transformer_full(e, starts, steps, context)
-        if c.variant == "mlp":
-            h, g = e, None
-        else:
-            h, g = self._fuse(h_lstm, h_trans)
+        h, g = self._fuse(e, h_lstm, h_trans)
         return PolicyOutput(
             mean=self.actor_mean(h),
             log_std=self.clamped_log_std(),
@@ -308,39 +324,40 @@ class PolicyNet(nn.Module):
 
     def _transformer_full(self, e: Tensor, starts: Tensor, steps: Tensor,
                           context: Optional[TransformerContext]) -> Tensor:
-        c = self.config
+        """Every layer over the rows; with a context its inputs are extra keys/values before the
+        rows (projected with the current weights)."""
         x = e + self.pe[steps]
-        if context is None:
-            blocked = ~_band_allowed(starts, c.window, starts.shape[1])
-            mask = blocked.repeat_interleave(c.n_heads, dim=0)  # (B*heads, T, T), batch-major
-            return self.transformer(x, mask=mask)
-        all_starts = torch.cat([context.starts.to(torch.bool), starts], dim=1)
-        blocked = ~_band_allowed(all_starts, c.window, starts.shape[1])
-        mask = blocked.repeat_interleave(c.n_heads, dim=0)  # (B*heads, T, C+T)
+        key_starts = starts if context is None else torch.cat([context.starts.to(torch.bool), starts], dim=1)
+        mask = self._attention_mask(key_starts, starts.shape[1])
         for k, layer in enumerate(self.transformer.layers):
-            kv = torch.cat([context.layer_inputs[k], x], dim=1)
-            # The maths of nn.TransformerEncoderLayer (post-norm, dropout 0) with extra keys.
-            sa = layer.self_attn(x, kv, kv, attn_mask=mask, need_weights=False)[0]
-            x = layer.norm1(x + sa)
-            x = layer.norm2(x + layer.linear2(layer.activation(layer.linear1(x))))
+            kv = x if context is None else torch.cat([context.layer_inputs[k], x], dim=1)
+            x = _encoder_layer(layer, x, kv, mask)
         return x
 
     @torch.no_grad()
     def encode_context(self, obs: Tensor, starts: Tensor, steps: Tensor) -> Optional[TransformerContext]:
         """Context for a chunk from the n_layers*(W-1) observations before it (fewer if the
         episode began inside them: left-pad with zeros and flag the episode's first step as a
-        start). Returns each layer's inputs at the last W-1 of them; None without a Transformer."""
+        start). Returns each layer's inputs at the last W-1 of them; None without a Transformer.
+
+        Layer j runs only at the positions the next layer's kept inputs depend on, the last
+        (n_layers-1-j)*(W-1), and the last layer not at all: the numbers of the full pass over
+        every position (test_model.py) at about half the cost."""
         c = self.config
         if not c.has_transformer:
             return None
-        starts = starts.to(torch.bool)
-        x = self.encoder(self.normalise(obs)) + self.pe[steps]
-        mask = (~_band_allowed(starts, c.window, starts.shape[1])).repeat_interleave(c.n_heads, dim=0)
         keep = min(c.window - 1, obs.shape[1])
+        starts = starts.to(torch.bool)
+        x = self.encode(obs) + self.pe[steps]
+        layers = self.transformer.layers
         inputs = []
-        for layer in self.transformer.layers:
+        for j, layer in enumerate(layers):
             inputs.append(x[:, -keep:])
-            x = layer(x, src_mask=mask)
+            if j == len(layers) - 1:
+                break
+            n_q = min(x.shape[1], (len(layers) - 1 - j) * (c.window - 1))
+            mask = self._attention_mask(starts[:, starts.shape[1] - x.shape[1]:], n_q)
+            x = _encoder_layer(layer, x[:, -n_q:], x, mask)
         return TransformerContext(layer_inputs=torch.stack(inputs), starts=starts[:, -keep:].clone())
 
     # ----- streaming form -----
@@ -367,17 +384,12 @@ class PolicyNet(nn.Module):
     def step(self, obs: Tensor, start: bool, st: StreamState) -> StepOutput:
         """One observation (obs_dim,) of one stream; updates `st` in place. A stream is reset
         when `start` is set, on its first call, and when it reaches t_max steps (pe has no row
-        t_max; the node resets its memory there too). Call under torch.no_grad().
-
-        Matrix-vector products use addmv: F.linear on a vector costs 3-4x more in torch 1.13."""
+        t_max; the node resets its memory there too). Call under torch.no_grad()."""
         c = self.config
         if start or not st.started or st.step >= c.t_max:
             self.reset_state(st)
             st.started = True
-        x = self.normalise(obs)
-        for m in self.encoder:
-            x = _mv(m, x).relu_() if isinstance(m, nn.Linear) else x
-        e = x
+        e = self.encode(obs)
         h_lstm = h_trans = None
         if c.has_lstm:
             lstm = self.lstm
@@ -391,25 +403,9 @@ class PolicyNet(nn.Module):
         if c.has_transformer:
             h_trans = self._transformer_step(e + self.pe[st.step], st)
         st.step += 1
-        gate = None
-        if c.variant == "mlp":
-            h = e
-        elif c.variant == "lstm":
-            h = h_lstm
-        elif c.variant == "transformer":
-            h = h_trans
-        else:
-            p_l = _mv(self.proj_lstm, h_lstm)
-            p_t = _mv(self.proj_trans, h_trans)
-            if c.fusion == "gate":
-                gate = _mv(self.gate, torch.cat([p_l, p_t])).sigmoid_()
-                h = p_t + gate * (p_l - p_t)
-            elif c.fusion == "sum":
-                h = p_l + p_t
-            else:
-                h = _mv(self.fuse, torch.cat([p_l, p_t])).relu_()
-        return StepOutput(mean=_mv(self.actor_mean, h), log_std=self.clamped_log_std(),
-                          value=_mv(self.critic, h)[0], gate_mean=None if gate is None else gate.mean())
+        h, gate = self._fuse(e, h_lstm, h_trans)
+        return StepOutput(mean=_linear(self.actor_mean, h), log_std=self.clamped_log_std(),
+                          value=_linear(self.critic, h)[0], gate_mean=None if gate is None else gate.mean())
 
     def _transformer_step(self, x: Tensor, st: StreamState) -> Tensor:
         """Ring of W slots per layer: the new token's key/value goes into slot `head`, then the
@@ -427,17 +423,28 @@ class PolicyNet(nn.Module):
             scores = torch.bmm(keys, (qkv[0] * scale).unsqueeze(-1))  # (heads, valid, 1)
             weights = torch.softmax(scores, dim=1)
             ctx = torch.bmm(weights.transpose(1, 2), st.values[k, :, :valid]).view(d)  # (heads, 1, hd)
-            x = F.layer_norm(x + _mv(attn.out_proj, ctx), (d,), layer.norm1.weight, layer.norm1.bias,
-                             layer.norm1.eps)
-            ff = _mv(layer.linear2, _mv(layer.linear1, x).relu_())
-            x = F.layer_norm(x + ff, (d,), layer.norm2.weight, layer.norm2.bias, layer.norm2.eps)
+            x = _post_norm(layer, x, _linear(attn.out_proj, ctx))
         st.head = (st.head + 1) % c.window
         st.count = min(valid, c.window - 1)
         return x
 
 
-def _mv(layer: nn.Linear, x: Tensor) -> Tensor:
-    return torch.addmv(layer.bias, layer.weight, x)
+def _linear(layer: nn.Linear, x: Tensor) -> Tensor:
+    """layer(x), a vector through addmv: F.linear on a vector costs 3-4x more in torch 1.13."""
+    return torch.addmv(layer.bias, layer.weight, x) if x.dim() == 1 else layer(x)
+
+
+def _post_norm(layer: nn.TransformerEncoderLayer, x: Tensor, attended: Tensor) -> Tensor:
+    """nn.TransformerEncoderLayer's maths (post-norm, dropout 0) after its attention, whose
+    output for the queries x is `attended`."""
+    x = layer.norm1(x + attended)
+    return layer.norm2(x + _linear(layer.linear2, layer.activation(_linear(layer.linear1, x))))
+
+
+def _encoder_layer(layer: nn.TransformerEncoderLayer, q: Tensor, kv: Tensor, mask: Tensor) -> Tensor:
+    """The layer for the queries q (B, Q, d) over the keys/values kv (B, S, d); with kv = q it
+    is nn.TransformerEncoderLayer's own computation, one packed q/k/v projection included."""
+    return _post_norm(layer, q, layer.self_attn(q, kv, kv, attn_mask=mask, need_weights=False)[0])
 
 
 def _replay_obs(model: PolicyNet, inputs: np.ndarray) -> Tensor:

@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 
 from ppo_trainer.gae import gae
-from ppo_trainer.model import PolicyNet, TransformerContext, _band_allowed, entropy, log_prob
+from ppo_trainer.model import PolicyNet, TransformerContext, entropy, log_prob
 from ppo_trainer.reward_scale import RewardScaler
 from ppo_trainer.lcm_codec import Chunk
 from ppo_trainer.segments import Segment
@@ -262,38 +262,12 @@ def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[Rewa
         ctx_steps=None if ctx_steps is None else as_t(ctx_steps), version=as_t(version))
 
 
-@torch.no_grad()
-def encode_context(model: PolicyNet, obs: Tensor, starts: Tensor, steps: Tensor) -> TransformerContext:
-    """`PolicyNet.encode_context` without the work whose result is thrown away: each layer is
-    evaluated only at the positions the next layer's kept inputs depend on (the last
-    (n_layers-1-j)*(W-1) for layer j), and the last layer not at all. Same numbers, about half
-    the cost (test_ppo.py checks the equality)."""
-    c = model.config
-    keep = min(c.window - 1, obs.shape[1])
-    starts = starts.to(torch.bool)
-    x = model.encoder(model.normalise(obs)) + model.pe[steps]
-    layers = model.transformer.layers
-    inputs = []
-    for j, layer in enumerate(layers):
-        inputs.append(x[:, -keep:])
-        if j == len(layers) - 1:
-            break
-        n_q = min(x.shape[1], (len(layers) - 1 - j) * (c.window - 1))
-        key_starts = starts[:, starts.shape[1] - x.shape[1]:]
-        mask = (~_band_allowed(key_starts, c.window, n_q)).repeat_interleave(c.n_heads, dim=0)
-        q = x[:, -n_q:]
-        # The maths of nn.TransformerEncoderLayer (post-norm, dropout 0) for the last n_q queries.
-        y = layer.norm1(q + layer.self_attn(q, x, x, attn_mask=mask, need_weights=False)[0])
-        x = layer.norm2(y + layer.linear2(layer.activation(layer.linear1(y))))
-    return TransformerContext(layer_inputs=torch.stack(inputs), starts=starts[:, -keep:].clone())
-
-
 def encode_contexts(model: PolicyNet, b: SequenceBatch) -> Optional[TransformerContext]:
     """The rows' Transformer context (layer inputs at the W-1 steps before each row) under the
     model's current weights, without gradient; None without a Transformer."""
     if b.ctx_obs is None:
         return None
-    return encode_context(model, b.ctx_obs, b.ctx_starts, b.ctx_steps)
+    return model.encode_context(b.ctx_obs, b.ctx_starts, b.ctx_steps)
 
 
 def forward(model: PolicyNet, b: SequenceBatch, context: Optional[TransformerContext] = None):

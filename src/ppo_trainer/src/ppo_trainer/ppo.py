@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 
 from ppo_trainer.gae import gae
-from ppo_trainer.model import PolicyNet, TransformerContext, entropy, log_prob
+from ppo_trainer.model import PolicyConfig, PolicyNet, TransformerContext, entropy, log_prob
 from ppo_trainer.reward_scale import RewardScaler
 from ppo_trainer.lcm_codec import Chunk
 from ppo_trainer.segments import Segment
@@ -176,90 +176,105 @@ def _pack(pieces: List[_Piece], seq_len: int, pack: bool) -> List[List[_Piece]]:
     return rows
 
 
+def _advantages(seg: Segment, scaler: Optional[RewardScaler], cfg: PPOConfig) -> Tuple[np.ndarray, np.ndarray]:
+    """GAE advantages and returns of the segment's trainable steps from scaled rewards (0 after them)."""
+    rewards = seg.concat("reward")
+    if scaler is not None:
+        rewards = scaler.scale(rewards)
+    values = seg.concat("value")
+    n_train = seg.trainable_steps
+    bootstrap = seg.bootstrap_value if n_train == seg.length else float(values[-1])
+    adv = np.zeros(seg.length, np.float32)
+    ret = np.zeros(seg.length, np.float32)
+    adv[:n_train], ret[:n_train] = gae(rewards[:n_train], values[:n_train], bootstrap,
+                                       seg.terminated, cfg.gamma, cfg.gae_lambda)
+    return adv, ret
+
+
+def _pieces(seg: Segment, scaler: Optional[RewardScaler], cfg: PPOConfig) -> List[_Piece]:
+    adv, ret = _advantages(seg, scaler, cfg)
+    all_obs = np.concatenate([seg.context_obs, seg.concat("obs")], axis=0)
+    pieces, offset = [], 0
+    for a, b in _split_chunks(seg, cfg.seq_len):
+        chunks = seg.chunks[a:b]
+        n = sum(c.n for c in chunks)
+        pieces.append(_Piece(seg, chunks, offset, n, seg.trainable_steps, adv, ret, all_obs))
+        offset += n
+    return pieces
+
+
+def _empty_rows(n_rows: int, seq_len: int, context_len: int, mc: PolicyConfig) -> Dict[str, Optional[np.ndarray]]:
+    """SequenceBatch's fields as zeroed arrays (version -1: padding); h0/c0 as (S, H)."""
+    S, L, C = n_rows, seq_len, context_len
+    lstm = (S, mc.lstm_hidden) if mc.has_lstm else None
+    return {
+        "obs": np.zeros((S, L, mc.obs_dim), np.float32), "u": np.zeros((S, L, mc.act_dim), np.float32),
+        "old_log_prob": np.zeros((S, L), np.float32), "old_value": np.zeros((S, L), np.float32),
+        "advantages": np.zeros((S, L), np.float32), "returns": np.zeros((S, L), np.float32),
+        "valid": np.zeros((S, L), bool), "train": np.zeros((S, L), bool),
+        "starts": np.zeros((S, L), bool), "steps": np.zeros((S, L), np.int64),
+        "h0": None if lstm is None else np.zeros(lstm, np.float32),
+        "c0": None if lstm is None else np.zeros(lstm, np.float32),
+        "ctx_obs": np.zeros((S, C, mc.obs_dim), np.float32) if C else None,
+        "ctx_starts": np.zeros((S, C), bool) if C else None,
+        "ctx_steps": np.zeros((S, C), np.int64) if C else None,
+        "version": np.full((S, L), -1, np.int64),
+    }
+
+
+def _fill_steps(a: Dict[str, Optional[np.ndarray]], i: int, row: List[_Piece]) -> None:
+    """Row i: the pieces' chunks one after another, the rest stays padding."""
+    t = 0
+    for p in row:
+        for c in p.chunks:
+            sl = slice(t, t + c.n)
+            a["obs"][i, sl] = c.obs
+            a["u"][i, sl] = c.u
+            a["old_log_prob"][i, sl] = c.log_prob
+            a["old_value"][i, sl] = c.value
+            idx = np.arange(c.first_step, c.end_step)
+            a["starts"][i, sl] = idx == c.memory_start
+            a["steps"][i, sl] = idx - c.memory_start
+            a["version"][i, sl] = c.policy_version
+            t += c.n
+        sl = slice(t - p.n, t)
+        a["valid"][i, sl] = True
+        a["train"][i, sl] = np.arange(p.offset, p.offset + p.n) < p.n_train
+        a["advantages"][i, sl] = p.adv[p.offset:p.offset + p.n]
+        a["returns"][i, sl] = p.ret[p.offset:p.offset + p.n]
+
+
+def _fill_memory(a: Dict[str, Optional[np.ndarray]], i: int, head: _Piece, context_len: int) -> None:
+    """The memory before row i, whose first piece continues one: the stored LSTM state and the
+    context observations (left-padded if the memory began inside them)."""
+    first = head.chunks[0]
+    if a["h0"] is not None and first.lstm_h is not None:
+        a["h0"][i], a["c0"][i] = first.lstm_h, first.lstm_c
+    C = context_len
+    if C:
+        need_from = max(first.memory_start, first.first_step - C)
+        k = first.first_step - need_from
+        lo = need_from - head.seg.context_start
+        a["ctx_obs"][i, C - k:] = head.all_obs[lo:lo + k]
+        idx = np.arange(need_from, first.first_step)
+        a["ctx_steps"][i, C - k:] = idx - first.memory_start
+        a["ctx_starts"][i, C - k:] = idx == first.memory_start
+
+
 def build_batch(segments: List[Segment], model: PolicyNet, scaler: Optional[RewardScaler],
                 cfg: PPOConfig) -> SequenceBatch:
-    mc = model.config
-    L = cfg.seq_len
+    pieces = [p for seg in segments if seg.trainable_steps > 0 for p in _pieces(seg, scaler, cfg)]
+    rows = _pack(pieces, cfg.seq_len, cfg.pack_sequences)
     C = context_length(model)
-    pieces: List[_Piece] = []
-    for seg in segments:
-        if seg.trainable_steps <= 0:
-            continue
-        rewards = seg.concat("reward")
-        if scaler is not None:
-            rewards = scaler.scale(rewards)
-        values = seg.concat("value")
-        n_train = seg.trainable_steps
-        bootstrap = seg.bootstrap_value if n_train == seg.length else float(values[-1])
-        adv = np.zeros(seg.length, np.float32)
-        ret = np.zeros(seg.length, np.float32)
-        adv[:n_train], ret[:n_train] = gae(rewards[:n_train], values[:n_train], bootstrap,
-                                           seg.terminated, cfg.gamma, cfg.gae_lambda)
-        all_obs = np.concatenate([seg.context_obs, seg.concat("obs")], axis=0)
-        offset = 0
-        for a, b in _split_chunks(seg, L):
-            chunks = seg.chunks[a:b]
-            n = sum(c.n for c in chunks)
-            pieces.append(_Piece(seg, chunks, offset, n, n_train, adv, ret, all_obs))
-            offset += n
-    rows = _pack(pieces, L, cfg.pack_sequences)
-    S = len(rows)
-    D = mc.obs_dim
-    obs = np.zeros((S, L, D), np.float32)
-    u = np.zeros((S, L, mc.act_dim), np.float32)
-    old_lp = np.zeros((S, L), np.float32)
-    old_v = np.zeros((S, L), np.float32)
-    advs = np.zeros((S, L), np.float32)
-    rets = np.zeros((S, L), np.float32)
-    valid = np.zeros((S, L), bool)
-    train = np.zeros((S, L), bool)
-    starts = np.zeros((S, L), bool)
-    steps = np.zeros((S, L), np.int64)
-    version = np.full((S, L), -1, np.int64)
-    h0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
-    c0 = np.zeros((S, mc.lstm_hidden), np.float32) if mc.has_lstm else None
-    ctx_obs = np.zeros((S, C, D), np.float32) if C else None
-    ctx_starts = np.zeros((S, C), bool) if C else None
-    ctx_steps = np.zeros((S, C), np.int64) if C else None
+    a = _empty_rows(len(rows), cfg.seq_len, C, model.config)
     for i, row in enumerate(rows):
-        t = 0
-        for p in row:
-            for c in p.chunks:
-                sl = slice(t, t + c.n)
-                obs[i, sl] = c.obs
-                u[i, sl] = c.u
-                old_lp[i, sl] = c.log_prob
-                old_v[i, sl] = c.value
-                idx = np.arange(c.first_step, c.end_step)
-                starts[i, sl] = idx == c.memory_start
-                steps[i, sl] = idx - c.memory_start
-                version[i, sl] = c.policy_version
-                t += c.n
-            sl = slice(t - p.n, t)
-            valid[i, sl] = True
-            train[i, sl] = np.arange(p.offset, p.offset + p.n) < p.n_train
-            advs[i, sl] = p.adv[p.offset:p.offset + p.n]
-            rets[i, sl] = p.ret[p.offset:p.offset + p.n]
-        head = row[0].chunks[0]
-        if h0 is not None and head.lstm_h is not None and not row[0].starts_memory:
-            h0[i], c0[i] = head.lstm_h, head.lstm_c
-        if C and not row[0].starts_memory:
-            need_from = max(head.memory_start, head.first_step - C)
-            k = head.first_step - need_from
-            lo = need_from - row[0].seg.context_start
-            ctx_obs[i, C - k:] = row[0].all_obs[lo:lo + k]
-            ctx_idx = np.arange(need_from, head.first_step)
-            ctx_steps[i, C - k:] = ctx_idx - head.memory_start
-            ctx_starts[i, C - k:] = ctx_idx == head.memory_start
-    as_t = torch.from_numpy
-    return SequenceBatch(
-        obs=as_t(obs), u=as_t(u), old_log_prob=as_t(old_lp), old_value=as_t(old_v),
-        advantages=as_t(advs), returns=as_t(rets), valid=as_t(valid), train=as_t(train),
-        starts=as_t(starts), steps=as_t(steps),
-        h0=None if h0 is None else as_t(h0)[None], c0=None if c0 is None else as_t(c0)[None],
-        ctx_obs=None if ctx_obs is None else as_t(ctx_obs),
-        ctx_starts=None if ctx_starts is None else as_t(ctx_starts),
-        ctx_steps=None if ctx_steps is None else as_t(ctx_steps), version=as_t(version))
+        _fill_steps(a, i, row)
+        if not row[0].starts_memory:
+            _fill_memory(a, i, row[0], C)
+    t = {k: None if v is None else torch.from_numpy(v) for k, v in a.items()}
+    for k in ("h0", "c0"):
+        t[k] = None if t[k] is None else t[k][None]  # (1, S, H), as nn.LSTM takes a state
+    return SequenceBatch(**t)
 
 
 def encode_contexts(model: PolicyNet, b: SequenceBatch) -> Optional[TransformerContext]:

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from ppo_trainer import export
-from ppo_trainer.model import PolicyConfig, PolicyNet, save_checkpoint
+from ppo_trainer import checkpoint, export
+from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.weights import (MAGIC, REF_INPUTS, REF_OUTPUTS, WeightFileError, decode_weight_file,
                                  read_weight_file, reference_inputs, reference_layout, write_bytes_atomic,
                                  write_weight_file)
@@ -282,10 +282,10 @@ def test_export_from_checkpoint_keeps_trained_weights(tmp_path):
     with torch.no_grad():
         model.critic.bias.fill_(0.25)
         model.obs_std.fill_(2.0)
-    ckpt = str(tmp_path / "c.pt")
-    save_checkpoint(ckpt, model, policy_version=3, training_step=999, optimizer={"lr": 3e-4})
+    path = str(tmp_path / "c.pt")
+    checkpoint.save(path, {**checkpoint.model_state(model, 3, 999), "optimizer": {"lr": 3e-4}})
     out = str(tmp_path / "c.uavw")
-    assert export.main(["--checkpoint", ckpt, "--out", out]) == 0
+    assert export.main(["--checkpoint", path, "--out", out]) == 0
     wf = read_weight_file(out)
     assert (wf.header["variant"], wf.header["window"], wf.header["policy_version"],
             wf.header["training_step"]) == ("lstm", 16, 3, 999)

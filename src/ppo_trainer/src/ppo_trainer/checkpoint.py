@@ -1,7 +1,7 @@
 """Trainer checkpoints: everything needed to resume as if never stopped.
 
-One torch file in the layout of `model.save_checkpoint` (keys "config", "model",
-"policy_version", "training_step", so `export --checkpoint` reads it) plus the optimiser, the
+One torch file: the model's keys of `model_state` ("config", "model", "policy_version",
+"training_step", what `export --checkpoint` reads through `load_model`) plus the optimiser, the
 shuffling generator, the reward and observation normalisation statistics, the counters and
 every RNG state. Written to a temp file in the same directory, fsynced, then os.replace'd: a
 kill at any moment leaves the previous checkpoint or the new one, never a torn file.
@@ -12,11 +12,12 @@ from __future__ import annotations
 import io
 import os
 import random
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 import torch
 
+from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.weights import write_bytes_atomic
 
 FORMAT = "ppo_trainer.checkpoint/1"
@@ -32,9 +33,14 @@ def set_rng_state(s: Dict[str, Any]) -> None:
     random.setstate(s["python"])
 
 
+def model_state(model: PolicyNet, policy_version: int, training_step: int) -> Dict[str, Any]:
+    """The keys of a checkpoint that describe the model; a trainer adds its own."""
+    return {"config": model.config.to_dict(), "model": model.state_dict(),
+            "policy_version": int(policy_version), "training_step": int(training_step)}
+
+
 def save(path: str, state: Dict[str, Any]) -> None:
-    """state must hold "config" and "model" (model.save_checkpoint's layout); RNG states are
-    added here."""
+    """state must hold `model_state`'s keys; RNG states are added here."""
     for k in ("config", "model", "policy_version", "training_step"):
         if k not in state:
             raise ValueError(f"checkpoint state needs {k!r}")
@@ -54,3 +60,13 @@ def load(path: str, restore_rng: bool = True) -> Optional[Dict[str, Any]]:
     if restore_rng:
         set_rng_state(state["rng"])
     return state
+
+
+def load_model(path: str) -> Tuple[PolicyNet, Dict[str, Any]]:
+    """The checkpoint's model and its whole state, leaving the RNGs alone."""
+    state = load(path, restore_rng=False)
+    if state is None:
+        raise FileNotFoundError(f"{path}: no checkpoint")
+    model = PolicyNet(PolicyConfig.from_dict(state["config"]))
+    model.load_state_dict(state["model"])
+    return model, state

@@ -6,7 +6,7 @@
 `--init random` is for parity tests: the CleanRL init, then every parameter that init leaves at
 0 or 1 (biases, layer norms, log-std, normalisation stats) drawn at random, so that a loader that
 drops or swaps any tensor fails its reference replay. `--init fresh` is the model a trainer
-starts from. `--checkpoint` takes a torch file with keys `config` and `model` (model.py).
+starts from. `--checkpoint` takes a trainer checkpoint (checkpoint.py).
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ from typing import List, Optional
 import torch
 from torch import nn
 
-from ppo_trainer.model import FUSIONS, VARIANTS, PolicyConfig, PolicyNet, load_checkpoint
+from ppo_trainer import checkpoint
+from ppo_trainer.model import FUSIONS, VARIANTS, PolicyConfig, PolicyNet
 from ppo_trainer.weights import write_weight_file
 
 
@@ -72,7 +73,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = p.parse_args(argv)
     try:
         if args.checkpoint:
-            model, blob = load_checkpoint(args.checkpoint)
+            model, blob = checkpoint.load_model(args.checkpoint)
             model.eval()
             version = int(blob.get("policy_version", 0))
             trained = int(blob.get("training_step", 0))

@@ -518,23 +518,6 @@ def entropy(log_std: Tensor, batch_shape: Tuple[int, ...] = ()) -> Tensor:
     return ent.expand(batch_shape)
 
 
-# ----- checkpoint layout: torch.save({"config": PolicyConfig.to_dict(), "model": state_dict,
-# "policy_version": int, "training_step": int, ...}); extra keys (optimiser, ...) are allowed.
-def save_checkpoint(path: str, model: PolicyNet, policy_version: int = 0, training_step: int = 0,
-                    **extra: Any) -> None:
-    torch.save({"config": model.config.to_dict(), "model": model.state_dict(),
-                "policy_version": int(policy_version), "training_step": int(training_step), **extra}, path)
-
-
-def load_checkpoint(path: str) -> Tuple[PolicyNet, Dict[str, Any]]:
-    blob = torch.load(path, map_location="cpu")
-    if not isinstance(blob, dict) or "config" not in blob or "model" not in blob:
-        raise ValueError(f"{path}: a checkpoint is a dict with keys 'config' and 'model'")
-    model = PolicyNet(PolicyConfig.from_dict(blob["config"]))
-    model.load_state_dict(blob["model"])
-    return model, blob
-
-
 # ----- parameter counts -----
 def param_count(model: nn.Module) -> int:
     return sum(p.numel() for p in model.parameters())

@@ -227,8 +227,7 @@ class Trainer:
 
     def save_checkpoint(self) -> None:
         ckpt.save(self.checkpoint_path, {
-            "config": self.model.config.to_dict(), "model": self.model.state_dict(),
-            "policy_version": self.version, "training_step": self.training_step,
+            **ckpt.model_state(self.model, self.version, self.training_step),
             "update": self.update_index, "episodes_total": self.episodes_total,
             "updater": self.updater.state_dict(), "reward_scaler": self.scaler.state_dict(),
             "obs_rms": self.obs_rms.state_dict(), "curriculum": self.curriculum.state_dict(),

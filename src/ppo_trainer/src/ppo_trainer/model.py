@@ -250,10 +250,12 @@ class PolicyNet(nn.Module):
         return torch.clamp((obs - self.obs_mean) / self.obs_std, -clip, clip)
 
     def encode(self, obs: Tensor) -> Tensor:
-        """e_t: the normalised observation through the encoder MLP."""
+        """e_t: the normalised observation through the encoder MLP (each Linear is followed by a
+        ReLU, applied as a tensor method: cheaper per step than the module)."""
         x = self.normalise(obs)
         for m in self.encoder:
-            x = _linear(m, x) if isinstance(m, nn.Linear) else m(x)
+            if isinstance(m, nn.Linear):
+                x = _linear(m, x).relu()
         return x
 
     def clamped_log_std(self) -> Tensor:
@@ -275,8 +277,8 @@ class PolicyNet(nn.Module):
             return p_l + p_t, None
         both = torch.cat([p_l, p_t], dim=-1)
         if c.fusion == "concat":
-            return F.relu(_linear(self.fuse, both)), None
-        g = torch.sigmoid(_linear(self.gate, both))
+            return _linear(self.fuse, both).relu(), None
+        g = _linear(self.gate, both).sigmoid()
         # g*pL + (1-g)*pT written as the C++ core computes it.
         return p_t + g * (p_l - p_t), g
 
@@ -431,14 +433,20 @@ class PolicyNet(nn.Module):
 
 def _linear(layer: nn.Linear, x: Tensor) -> Tensor:
     """layer(x), a vector through addmv: F.linear on a vector costs 3-4x more in torch 1.13."""
-    return torch.addmv(layer.bias, layer.weight, x) if x.dim() == 1 else layer(x)
+    if x.dim() == 1:
+        return torch.addmv(layer.bias, layer.weight, x)
+    return F.linear(x, layer.weight, layer.bias)
+
+
+def _norm(norm: nn.LayerNorm, x: Tensor) -> Tensor:
+    return F.layer_norm(x, norm.normalized_shape, norm.weight, norm.bias, norm.eps)
 
 
 def _post_norm(layer: nn.TransformerEncoderLayer, x: Tensor, attended: Tensor) -> Tensor:
-    """nn.TransformerEncoderLayer's maths (post-norm, dropout 0) after its attention, whose
+    """nn.TransformerEncoderLayer's maths (post-norm, ReLU, dropout 0) after its attention, whose
     output for the queries x is `attended`."""
-    x = layer.norm1(x + attended)
-    return layer.norm2(x + _linear(layer.linear2, layer.activation(_linear(layer.linear1, x))))
+    x = _norm(layer.norm1, x + attended)
+    return _norm(layer.norm2, x + _linear(layer.linear2, _linear(layer.linear1, x).relu()))
 
 
 def _encoder_layer(layer: nn.TransformerEncoderLayer, q: Tensor, kv: Tensor, mask: Tensor) -> Tensor:

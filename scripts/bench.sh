@@ -23,7 +23,7 @@ run "${DEVEL}/lib/uav_sim/bench_sim_headless"
 echo "== lockstep through ROS topics"
 bash "${ROOT}/src/uav_sim/bench/bench_lockstep.sh" 2>&1 | tee -a "${LOG}"
 run "${DEVEL}/lib/dual_memory_policy/bench_policy"
-run "${PYTHON}" -m ppo_trainer.bench_policy_torch
+run "${PYTHON}" "${ROOT}/src/ppo_trainer/bench/bench_policy_torch.py"
 
 # speedup of the C++ step over the torch step of the same model, same run
 "${PYTHON}" - "${LOG}" <<'PY'
@@ -45,14 +45,15 @@ for name, torch_us in sorted(figures.items()):
 PY
 
 # ---- trainer: the PPO update on 1 and 2 threads, its phases, export, LCM intake (both cores) -------
-echo "== ${PYTHON} -m ppo_trainer.bench_trainer"
-"${PYTHON}" -m ppo_trainer.bench_trainer 2>&1 | tee -a "${LOG}"
+BENCH_TRAINER="${ROOT}/src/ppo_trainer/bench/bench_trainer.py"
+echo "== ${PYTHON} ${BENCH_TRAINER}"
+"${PYTHON}" "${BENCH_TRAINER}" 2>&1 | tee -a "${LOG}"
 
 # ---- fast path (rollout_worker): rollout throughput, a real short run, the 3M-step projection ----
 echo "== rollout workers (dual, 16 envs, fixed weights): one, then two at once"
 bash "${ROOT}/src/rollout_worker/bench/bench_rollout.sh" "${DEVEL}" "${ROOT}/catkin_ws/build" 2>&1 | tee -a "${LOG}"
 if ! grep -q '"trainer.update.cycle_s"' "${LOG}"; then
-  "${PYTHON}" -m ppo_trainer.bench_trainer --skip-intake 2>&1 | tee -a "${LOG}"
+  "${PYTHON}" "${BENCH_TRAINER}" --skip-intake 2>&1 | tee -a "${LOG}"
 fi
 REAL_UPDATES=20
 echo "== real run: make train's recipe (dual, 2 workers x 8 envs, layouts 0-5) for ${REAL_UPDATES} updates"
@@ -63,5 +64,5 @@ if ! RUN_DIR="${REAL_DIR}" VARIANT=dual STEPS=$((REAL_UPDATES * 2048)) WORKERS=2
   tail -n 20 "${REAL_DIR}/train.out" "${REAL_DIR}/trainer.log" >&2
   exit 1
 fi
-"${PYTHON}" -m ppo_trainer.bench_trainer --real-run "${REAL_DIR}" 2>&1 | tee -a "${LOG}"
+"${PYTHON}" "${BENCH_TRAINER}" --real-run "${REAL_DIR}" 2>&1 | tee -a "${LOG}"
 "${PYTHON}" "${ROOT}/src/rollout_worker/bench/project_recipe.py" "${LOG}"

@@ -10,8 +10,8 @@ import sys
 
 import torch
 
-from ppo_trainer.stream_producer import StreamProducer
 from ppo_trainer.trainer import Trainer, TrainerConfig
+from stream_producer import StreamProducer
 
 STEPS = 256
 

@@ -4,7 +4,7 @@
 import csv
 import json
 
-from ppo_trainer import bench_trainer
+import bench_trainer
 from ppo_trainer.train_log import UPDATE_COLUMNS
 
 

@@ -9,6 +9,7 @@ import time
 
 import torch
 
+from conftest import BENCH
 from ppo_trainer import checkpoint as ckpt
 
 DRIVER = os.path.join(os.path.dirname(__file__), "offline_train_driver.py")
@@ -16,7 +17,8 @@ N_UPDATES = 4
 
 
 def run_driver(out_dir, kill_after_line=None, timeout_s=300):
-    proc = subprocess.Popen([sys.executable, DRIVER, str(out_dir), str(N_UPDATES)],
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(BENCH), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, DRIVER, str(out_dir), str(N_UPDATES)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
     deadline = time.monotonic() + timeout_s

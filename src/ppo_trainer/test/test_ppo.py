@@ -13,7 +13,7 @@ from ppo_trainer.export import randomise_for_parity
 from ppo_trainer.model import PolicyConfig, PolicyNet, all_configs
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, build_batch, context_length, ppo_loss
 from ppo_trainer.segments import SegmentBuilder
-from ppo_trainer.stream_producer import StreamProducer, ToyCorridorConfig
+from stream_producer import StreamProducer, ToyCorridorConfig
 
 torch.set_num_threads(1)
 # Long episodes (no walls within reach, far goal) so that chunks start well past 2W.

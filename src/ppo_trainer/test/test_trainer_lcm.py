@@ -19,9 +19,10 @@ import lcm
 import pytest
 
 from chunk_factory import make_chunk
+from conftest import BENCH
 from ppo_trainer import lcm_codec as codec
-from ppo_trainer.stream_producer import LcmStreamProducer
 from ppo_trainer.trainer import Trainer, TrainerConfig
+from stream_producer import LcmStreamProducer
 
 URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 
@@ -34,7 +35,7 @@ def setup(tmp_path):
     cfg = TrainerConfig(variant="dual", out_dir=str(tmp_path / "run"), steps_per_update=256, progress_bar=False,
                         lcm_url=URL, channel_prefix=prefix, key_file=str(key_file), expected_producers=2,
                         resume=False)
-    procs = [subprocess.Popen([sys.executable, "-m", "ppo_trainer.stream_producer", "--url", URL, "--prefix", prefix,
+    procs = [subprocess.Popen([sys.executable, str(BENCH / "stream_producer.py"), "--url", URL, "--prefix", prefix,
                                "--key-file", str(key_file), "--producer-id", str(pid), "--envs", "2",
                                "--seed", str(pid), "--duration-s", "120"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

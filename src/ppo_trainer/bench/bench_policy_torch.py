@@ -1,6 +1,6 @@
 """Torch baseline for the C++ policy step (DESIGN 5): one stream, one thread, eager, no_grad.
 
-    python -m ppo_trainer.bench_policy_torch [--steps 3000] [--warmup 300]
+    python src/ppo_trainer/bench/bench_policy_torch.py [--steps 3000] [--warmup 300]
 
 Each variant (dual with the gate) runs `PolicyNet.step`, the streaming algorithm the C++ core
 mirrors, on one long stream: episodes run to t_max (600) so the attention window is full for

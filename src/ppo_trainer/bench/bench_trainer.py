@@ -1,8 +1,8 @@
 """Trainer benchmarks: PPO update throughput, where an update's time goes, LCM intake
 throughput, and the summary of a real short training run (DESIGN 5, docs/training.md "Speed").
 
-    python -m ppo_trainer.bench_trainer [--variant dual] [--skip-intake]
-    python -m ppo_trainer.bench_trainer --real-run RUN_DIR   (after scripts/train.sh)
+    python src/ppo_trainer/bench/bench_trainer.py [--variant dual] [--skip-intake]
+    python src/ppo_trainer/bench/bench_trainer.py --real-run RUN_DIR   (after scripts/train.sh)
 
 Prints human-readable lines and one `BENCH {json}` line per figure:
 trainer.update.samples_per_s (the paper's update: 2048 steps, 4 epochs, 4 x 128 minibatches, on
@@ -34,8 +34,8 @@ from ppo_trainer.model import PolicyConfig, PolicyNet
 from ppo_trainer.observation import OBS_DIM
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, build_batch, context_length
 from ppo_trainer.segments import SegmentBuilder
-from ppo_trainer.stream_producer import StreamProducer, ToyCorridorConfig
 from ppo_trainer.threads import compute_threads, set_compute_threads
+from stream_producer import StreamProducer, ToyCorridorConfig
 
 
 def bench(name: str, value: float, unit: str) -> None:

@@ -7,7 +7,7 @@ chunk, bootstrap values, step quotas, and a weight swap mid-episode that keeps t
 and rebuilds the attention cache from the episode's last n_layers*(W-1) observations with the
 new weights (the trainer then replays the chunk exactly, memory_start stays 0).
 
-    python -m ppo_trainer.stream_producer --prefix P_ --key-file KEY --producer-id 1
+    python src/ppo_trainer/bench/stream_producer.py --prefix P_ --key-file KEY --producer-id 1
 """
 
 from __future__ import annotations

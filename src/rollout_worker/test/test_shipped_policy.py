@@ -1,16 +1,16 @@
 """The shipped weights (src/dual_memory_policy/weights/dual_gate.uavw) still fly: the C++ worker
 flies them deterministically (mean action, as `make eval` does) on fixed episodes of the static
-training layouts; they must carry the vehicle down the corridor and to the goal's neighbourhood.
+training layouts; they must carry the vehicle down the corridor, to the goal's neighbourhood and
+into the goal sphere in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in ~6 % of the static episodes, gets within 2 m of it in most, and fails mainly by touching the
-floor or passing the goal. A success-rate assertion would be near empty (4 of this test's 36
-episodes), so the test asserts what it measurably does, on this test's episodes (seed 7, 36
-episodes): episodes end at a mean x of 28.0 m (sd 5.0; seed 3: 27.8, sd 5.2), against 0.15 m
-for an untrained dual policy; 31 of 36 come within 2 m of the goal (seed 3: 29), against 0
-untrained. The thresholds (20 m, 18 episodes) are ~9 standard errors and ~5 binomial standard
-deviations below the measurements: run-to-run noise does not reach them, while a change that
-breaks flying (observation, inference, weight loading, simulator) does.
+in ~21 % of the static episodes and fails mostly by hovering beside the goal until the time
+limit. On this test's episodes (seed 7, 36 episodes) it reaches the goal in 10 (seed 3: 16),
+26 come within 2 m of it (seed 3: 26), and episodes end at a mean x of 26.3 m (sd 3.4; seed 3:
+26.4, sd 3.5); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on
+one machine repeats the numbers; the thresholds (4 goals, 16 near, 20 m) leave room for another
+CPU's rounding (a few episodes ending otherwise), while a change that breaks flying
+(observation, inference, weight loading, simulator) fails them.
 """
 
 from __future__ import annotations
@@ -27,10 +27,11 @@ EPISODES = 36
 EVAL_SEED = 7
 MIN_MEAN_END_X_M = 20.0
 NEAR_GOAL_M = 2.0
-MIN_NEAR_GOAL_EPISODES = 18
+MIN_NEAR_GOAL_EPISODES = 16
+MIN_GOALS = 4
 
 
-def test_shipped_weights_fly_down_the_corridor_to_the_goal(tmp_path):
+def test_shipped_weights_fly_down_the_corridor_into_the_goal(tmp_path):
     assert SHIPPED.is_file(), f"{SHIPPED} is missing"
     try:
         worker = evaluate.find_worker()
@@ -44,3 +45,5 @@ def test_shipped_weights_fly_down_the_corridor_to_the_goal(tmp_path):
     assert mean_end_x >= MIN_MEAN_END_X_M, f"episodes end at a mean x of {mean_end_x:.1f} m ({outcomes})"
     near = sum(float(r["closest_goal_m"]) <= NEAR_GOAL_M for r in rows)
     assert near >= MIN_NEAR_GOAL_EPISODES, f"{near} of {EPISODES} episodes came within {NEAR_GOAL_M} m of the goal ({outcomes})"
+    goals = outcomes.count("success")
+    assert goals >= MIN_GOALS, f"{goals} of {EPISODES} episodes reached the goal ({outcomes})"

@@ -106,17 +106,6 @@ LatencySummary LatencyWindow::summary() {
   return s;
 }
 
-bool WallThrottle::ready(std::chrono::steady_clock::time_point now) {
-  if (last_ && now - *last_ < period_) {
-    ++suppressed_;
-    return false;
-  }
-  last_ = now;
-  reported_suppressed_ = suppressed_;
-  suppressed_ = 0;
-  return true;
-}
-
 uint64_t samplerSeed(uint64_t seed) {
   if (seed != 0) return seed;
   std::random_device rd;

@@ -8,6 +8,7 @@
 #include "dual_memory_policy/observation.hpp"
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/sampler.hpp"
+#include "uav_nav_lcm/wall_throttle.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -96,22 +97,7 @@ class LatencyWindow {
   uint64_t total_samples_ = 0, total_overruns_ = 0;
 };
 
-// Lets a message through at most once per period of steady (wall) time and counts the ones it
-// held back. rosconsole's *_THROTTLE follows ros::Time, which in lockstep runs many times faster
-// than the wall clock.
-class WallThrottle {
- public:
-  explicit WallThrottle(double period_s) : period_(std::chrono::duration<double>(period_s)) {}
-  // True if a message may be logged now; suppressed() then says how many were held back since.
-  bool ready() { return ready(std::chrono::steady_clock::now()); }
-  bool ready(std::chrono::steady_clock::time_point now);
-  uint64_t suppressed() const { return reported_suppressed_; }
-
- private:
-  std::chrono::duration<double> period_;
-  std::optional<std::chrono::steady_clock::time_point> last_;
-  uint64_t suppressed_ = 0, reported_suppressed_ = 0;
-};
+using uav_nav_lcm::WallThrottle;
 
 // One policy step, as the experience stream to the trainer (rollout_chunk over LCM) needs it.
 // Sized once per model; filling it allocates nothing.

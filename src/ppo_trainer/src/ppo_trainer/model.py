@@ -531,32 +531,6 @@ def param_count(model: nn.Module) -> int:
     return sum(p.numel() for p in model.parameters())
 
 
-def expected_param_count(c: PolicyConfig) -> int:
-    """The same count from the layer sizes by hand (docs/model.md)."""
-    def linear(i: int, o: int) -> int:
-        return i * o + o
-    n = 0
-    width = c.obs_dim
-    for size in c.encoder_sizes:
-        n += linear(width, size)
-        width = size
-    head_in = width
-    if c.has_lstm:
-        n += 4 * c.lstm_hidden * (width + c.lstm_hidden) + 8 * c.lstm_hidden
-        head_in = c.lstm_hidden
-    if c.has_transformer:
-        d = c.d_model
-        per_layer = linear(d, 3 * d) + linear(d, d) + linear(d, c.ff_dim) + linear(c.ff_dim, d) + 4 * d
-        n += c.n_layers * per_layer
-        head_in = d
-    if c.variant == "dual":
-        n += linear(c.lstm_hidden, c.d_model) + linear(c.d_model, c.d_model)
-        if c.fusion in ("gate", "concat"):
-            n += linear(2 * c.d_model, c.d_model)
-        head_in = c.d_model
-    return n + linear(head_in, c.act_dim) + c.act_dim + linear(head_in, 1)
-
-
 def all_configs() -> List[PolicyConfig]:
     return [PolicyConfig(variant="mlp"), PolicyConfig(variant="lstm"),
             PolicyConfig(variant="transformer")] + [PolicyConfig(variant="dual", fusion=f) for f in FUSIONS]

@@ -53,13 +53,6 @@ std::string withoutLeadingSlash(std::string name) {
 
 }  // namespace
 
-bool WallThrottle::ready() {
-  const double now_s = ros::WallTime::now().toSec();
-  if (now_s - last_s_ < period_s_) return false;
-  last_s_ = now_s;
-  return true;
-}
-
 // One simulated vehicle: its core, topics, service, reusable messages and lockstep state.
 struct SimRos::Vehicle {
   std::string name;  // namespace without the leading slash, for log lines

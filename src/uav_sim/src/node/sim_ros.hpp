@@ -17,6 +17,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <uav_nav_msgs/EpisodeStep.h>
 #include <uav_nav_msgs/ResetEpisode.h>
+#include <uav_nav_lcm/wall_throttle.hpp>
 
 #include <cstdint>
 #include <memory>
@@ -25,17 +26,7 @@
 
 namespace uav_sim {
 
-// Logs at most once per period of wall time (rosconsole's *_THROTTLE follows ros::Time, which
-// in lockstep runs many times faster than the wall clock).
-class WallThrottle {
- public:
-  explicit WallThrottle(double period_s) : period_s_(period_s) {}
-  bool ready();
-
- private:
-  double period_s_;
-  double last_s_ = -1e300;
-};
+using uav_nav_lcm::WallThrottle;
 
 struct SimCounters {
   uint64_t steps = 0;              // control steps integrated

@@ -29,6 +29,7 @@ add_library(uav_sim_core
   src/reward.cpp
   src/simulator.cpp
   src/batch_simulator.cpp
+  src/episode_schedule.cpp
   src/episode_metrics.cpp
 )
 target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${ODE_INCLUDE_DIRS})
@@ -48,6 +49,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_episode.cpp
     test/test_layout.cpp
     test/test_episode_metrics.cpp
+    test/test_episode_schedule.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)

@@ -8,10 +8,7 @@ namespace uav_sim {
 
 struct BatchSimulator::Impl {
   std::vector<std::unique_ptr<Simulator>> envs;
-  // Endless episodes: the layouts cycled through and the seed base.
-  std::vector<int> layouts;
-  uint64_t base_seed = 0;
-  std::vector<uint64_t> episode_index;  // per env: episodes started so far
+  std::vector<EpisodeSchedule> schedules;  // endless episodes: one per env
   // Fixed list: the episodes, the next one to hand out, each env's current one (-1: idle).
   bool fixed = false;
   std::vector<EpisodeSpec> list;
@@ -32,17 +29,14 @@ struct BatchSimulator::Impl {
       envs[i]->reset(e.layout_id, e.seed);
       return true;
     }
-    const int n = static_cast<int>(envs.size());
-    const uint64_t k = episode_index[i]++;
-    const int layout = layouts[(static_cast<size_t>(i) + k) % layouts.size()];
-    envs[i]->reset(layout, base_seed + static_cast<uint64_t>(i) + k * static_cast<uint64_t>(n));
+    const EpisodeSpec e = schedules[static_cast<size_t>(i)].next();
+    envs[i]->reset(e.layout_id, e.seed);
     return true;
   }
 
   void makeEnvs(const SimConfig& config, int num_envs) {
     if (num_envs < 1) throw std::invalid_argument("BatchSimulator needs at least one environment");
     const auto n = static_cast<size_t>(num_envs);
-    episode_index.assign(n, 0);
     list_index.assign(n, -1);
     idle.assign(n, 0);
     was_reset.assign(n, 0);
@@ -55,12 +49,9 @@ struct BatchSimulator::Impl {
 
 BatchSimulator::BatchSimulator(const SimConfig& config, int num_envs, std::vector<int> layouts, uint64_t base_seed)
     : impl_(std::make_unique<Impl>()) {
-  if (layouts.empty()) throw std::invalid_argument("BatchSimulator needs at least one layout id");
-  for (int id : layouts) {
-    if (!isValidLayout(id)) throw std::invalid_argument("BatchSimulator: invalid layout id " + std::to_string(id));
+  for (int i = 0; i < num_envs; ++i) {
+    impl_->schedules.emplace_back(layouts, base_seed, static_cast<uint64_t>(i), static_cast<uint64_t>(num_envs));
   }
-  impl_->layouts = std::move(layouts);
-  impl_->base_seed = base_seed;
   impl_->makeEnvs(config, num_envs);
 }
 

@@ -6,6 +6,7 @@
 // (its action row is ignored) and its observation is step 0 of the new episode.
 #pragma once
 
+#include "uav_sim/episode_schedule.hpp"
 #include "uav_sim/simulator.hpp"
 
 #include <Eigen/Core>
@@ -16,18 +17,11 @@
 
 namespace uav_sim {
 
-// One episode of a fixed list: Simulator::reset(layout_id, seed).
-struct EpisodeSpec {
-  int layout_id = 0;
-  uint64_t seed = 0;
-};
-
 class BatchSimulator {
  public:
   using Actions = Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>;  // N x [vx vy vz wz]
 
-  // Endless episodes (training). layouts: the layout ids an environment cycles through (round
-  // robin, offset per env); env i uses seeds base_seed + i, base_seed + i + N, ...
+  // Endless episodes (training): env i of N follows EpisodeSchedule(layouts, base_seed, i, N).
   BatchSimulator(const SimConfig& config, int num_envs, std::vector<int> layouts, uint64_t base_seed);
   // A fixed list of episodes (evaluation), each flown once: an env that needs an episode takes
   // the next one not yet started; when none is left it becomes idle. Episodes are deterministic

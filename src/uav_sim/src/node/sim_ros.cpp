@@ -60,10 +60,8 @@ struct SimRos::Vehicle {
   std::unique_ptr<Simulator> sim;
   std::string odom_frame, base_link_frame, base_stabilized_frame, laser_frame;
 
-  // Vehicle i of N uses layouts[(i + k) % size] and seeds seed + i + k * N for episode k.
-  size_t next_layout_index = 0;
-  uint64_t next_seed = 0;
-  uint64_t seed_stride = 1;
+  // Vehicle i of N follows EpisodeSchedule(layouts, seed, i, N), reset_episode included.
+  std::optional<EpisodeSchedule> schedule;
   int current_layout = 0;
 
   ros::Time last_answered_stamp;       // lockstep: stamp of the observation answered last
@@ -87,12 +85,6 @@ struct SimRos::Vehicle {
 
   std::string frame(const std::string& prefix, const std::string& leaf) const {
     return prefix.empty() ? leaf : prefix + "/" + leaf;
-  }
-  int nextLayout(const std::vector<int>& layouts) { return layouts[next_layout_index++ % layouts.size()]; }
-  uint64_t nextSeed() {
-    const uint64_t s = next_seed;
-    next_seed += seed_stride;
-    return s;
   }
   // Lockstep: a done vehicle without auto reset waits for reset_episode and holds nobody up.
   bool idle(bool auto_reset) const { return !pending_publish && !auto_reset && sim->lastStep().done(); }
@@ -123,9 +115,7 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     r.base_stabilized_frame = r.frame(prefix, "base_stabilized");
     r.laser_frame = r.frame(prefix, "laser");
     r.sim = std::make_unique<Simulator>(config_);
-    r.next_layout_index = i;
-    r.next_seed = params_.seed + i;
-    r.seed_stride = names.size();
+    r.schedule.emplace(params_.layouts, params_.seed, i, names.size());
 
     const LidarScan& scan = r.sim->scan();
     r.scan_msg.header.frame_id = r.laser_frame;
@@ -165,7 +155,7 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
                                     uav_nav_msgs::ResetEpisode::Response& res) {
           return onResetEpisode(*vp, req, res);
         });
-    startEpisode(r, r.nextLayout(params_.layouts), r.nextSeed());
+    startNextEpisode(r);
     vehicles_.push_back(std::move(v));
   }
   static_broadcaster_.sendTransform(statics);
@@ -206,6 +196,11 @@ ros::Time SimRos::clockStamp() const {
   return stamp;
 }
 
+void SimRos::startNextEpisode(Vehicle& v) {
+  const EpisodeSpec e = v.schedule->next();
+  startEpisode(v, e.layout_id, e.seed);
+}
+
 void SimRos::startEpisode(Vehicle& v, int layout_id, uint64_t seed) {
   v.sim->reset(layout_id, seed);
   v.current_layout = layout_id;
@@ -216,7 +211,7 @@ void SimRos::startEpisode(Vehicle& v, int layout_id, uint64_t seed) {
 bool SimRos::advance(Vehicle& v) {
   if (v.sim->lastStep().done()) {
     if (!params_.auto_reset) return false;
-    startEpisode(v, v.nextLayout(params_.layouts), v.nextSeed());
+    startNextEpisode(v);
     return true;
   }
   v.sim->step();
@@ -386,7 +381,11 @@ bool SimRos::onResetEpisode(Vehicle& v, uav_nav_msgs::ResetEpisode::Request& req
     ROS_WARN("uav_sim %s: reset_episode refused: %s", v.name.c_str(), res.message.c_str());
     return true;
   }
-  const uint64_t seed = req.seed == 0 ? v.nextSeed() : req.seed;
+  // Every reset takes the vehicle's next scheduled episode, so the automatic episodes after it
+  // go on with the schedule; the request's seed (if not 0) replaces the scheduled seed, and its
+  // layout_id replaces the layout (< 0: the current layout, as the service documents).
+  const EpisodeSpec slot = v.schedule->next();
+  const uint64_t seed = req.seed == 0 ? slot.seed : req.seed;
   try {
     startEpisode(v, layout, seed);
   } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "param_adapter.hpp"
+#include "uav_sim/episode_schedule.hpp"
 #include "uav_sim/simulator.hpp"
 
 #include <geometry_msgs/Twist.h>
@@ -21,6 +22,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +56,7 @@ class SimRos {
   // one. Returns false if nothing changed (episode over and auto_reset off).
   bool advance(Vehicle& v);
   void startEpisode(Vehicle& v, int layout_id, uint64_t seed);
+  void startNextEpisode(Vehicle& v);  // the vehicle's next scheduled episode
   void fillMessages(Vehicle& v, const ros::Time& stamp);
   void publishMessages(Vehicle& v, bool with_episode);
   void publishClock();

@@ -1,4 +1,4 @@
-<!-- `make fly`: the simulator in real time and the scripted waypoint pilot, which prints each
+<!-- `make fly PILOT=scripted`: the simulator in real time and the scripted waypoint pilot, which prints each
      episode's outcome and ends the launch after `episodes` episodes (0 = fly forever).
      roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] [mode:=realtime] -->
 <launch>

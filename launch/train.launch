@@ -28,7 +28,7 @@
   <!-- vehicle namespace and its producer id (distinct from the rollout workers' 1, 2, ...) -->
   <arg name="ns" default="uav0"/>
   <arg name="producer_id" default="100"/>
-  <!-- LCM: channels <prefix>ROLLOUT / <prefix>POLICY (a run of its own on a shared network) -->
+  <!-- LCM: channels <prefix>ROLLOUT / <prefix>STATUS / <prefix>POLICY (a run of its own on a shared network) -->
   <arg name="prefix" default="UAVNAV_ROS_"/>
   <arg name="lcm_url" default="udpm://239.255.76.67:7667?ttl=0&amp;recv_buf_size=8388608"/>
   <arg name="key_file" default="$(dirname)/../config/lcm_hmac.key"/>

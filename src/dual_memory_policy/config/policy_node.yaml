@@ -14,6 +14,6 @@ overrun_threshold_s: 0.05 # a tick (scan received -> setpoint published) slower 
 # Training producer (docs/training_ros.md; launch/train.launch sets these): explore mode only.
 stream: false             # stream rollout chunks over LCM, fly the trainer's announced versions, stop at their quotas
 # lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"   # default (host-local)
-# lcm_channel_prefix: UAVNAV_   # channels <prefix>ROLLOUT (chunks) and <prefix>POLICY (announces)
+# lcm_channel_prefix: UAVNAV_   # channels <prefix>ROLLOUT (chunks), <prefix>STATUS (producer status) and <prefix>POLICY (announces)
 # lcm_key_file: <repo>/config/lcm_hmac.key   # default: the key scripts/setup.sh makes
 producer_id: 100          # distinct for every producer of one trainer (rollout workers use 1, 2, ...)

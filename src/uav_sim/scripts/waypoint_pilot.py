@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Scripted pilot for `make fly`: flies the corridor towards the episode's goal over the real
+"""Scripted pilot for `make fly PILOT=scripted`: flies the corridor towards the episode's goal over the real
 MAVROS setpoint topic (episode_monitor.py prints the outcomes). A proportional pull towards a waypoint
 on the way to the goal, steered through the freest gap seen by the lidar; it need not always
 succeed. Not a learning component: it exists to exercise the simulator's ROS interface.

@@ -83,6 +83,7 @@ reward:                 # DESIGN 4.4
   gamma: 0.99                   # progress_mode 1 only
   progress_time_cost: 0.0       # per control step, charged in the progress term
   altitude_cost: 0.0            # per control step and metre of |z - z_goal|, in the progress term
+  lateral_cost: 0.0             # per control step and metre of |y - y_goal|, in the progress term
   goal_shaping_coeff: 0.0       # near-goal potential c exp(-(d/w)^2), its difference in the progress term
   goal_shaping_width_m: 0.5     # w of that potential
   crash_contact_s: 0.5

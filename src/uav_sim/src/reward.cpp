@@ -37,7 +37,7 @@ RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
     r.progress = p.progress_coeff * (in.prev_goal_distance_m - in.goal_distance_m);
   }
   r.progress += goalShapingPotential(p, in.goal_distance_m) - goalShapingPotential(p, in.prev_goal_distance_m);
-  r.progress -= p.progress_time_cost + p.altitude_cost * in.altitude_error_m;
+  r.progress -= p.progress_time_cost + p.altitude_cost * in.altitude_error_m + p.lateral_cost * in.lateral_error_m;
   return r;
 }
 

@@ -49,6 +49,9 @@ struct Simulator::Impl {
     if (!(c.reward.altitude_cost >= 0.0) || !std::isfinite(c.reward.altitude_cost)) {
       throw std::invalid_argument("reward.altitude_cost must be finite and >= 0");
     }
+    if (!(c.reward.lateral_cost >= 0.0) || !std::isfinite(c.reward.lateral_cost)) {
+      throw std::invalid_argument("reward.lateral_cost must be finite and >= 0");
+    }
     if (!(c.reward.goal_shaping_coeff >= 0.0) || !std::isfinite(c.reward.goal_shaping_coeff)) {
       throw std::invalid_argument("reward.goal_shaping_coeff must be finite and >= 0");
     }
@@ -209,6 +212,7 @@ struct Simulator::Impl {
     ri.prev_goal_distance_m = prev_goal_distance_m;
     ri.goal_distance_m = progressDistance(rp, kin.position_m - episode.goal_m);
     ri.altitude_error_m = std::abs(kin.position_m.z() - episode.goal_m.z());
+    ri.lateral_error_m = std::abs(kin.position_m.y() - episode.goal_m.y());
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
     ri.velocity_world_mps = kin.velocity_world_mps;

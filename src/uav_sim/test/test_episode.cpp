@@ -192,6 +192,17 @@ TEST(Episode, AltitudeCostIsChargedPerMetreOfHeightError) {
   EXPECT_GT(max_error, 0.5);  // the climb happened, so the cost was exercised
 }
 
+TEST(Episode, LateralCostIsChargedPerMetreOfSidewaysError) {
+  SimConfig config;
+  config.reward.lateral_cost = 0.7;
+  const double goal_y = emptyCorridor().goal_m.y();
+  // Slide sideways: the cost follows |y - y_goal| step by step.
+  checkProgressTerm(config, 48, Setpoint{0.0, 1.0, 0.0, 0.0}, 30,
+                    [&](const Eigen::Vector3d& p) { return 0.7 * std::abs(p.y() - goal_y); });
+  config.reward.lateral_cost = -0.1;
+  EXPECT_THROW(Simulator sim(config), std::invalid_argument);
+}
+
 TEST(Episode, CorridorDistanceWeighsTheSidewaysAndHeightError) {
   RewardParams p;
   p.progress_mode = 2;

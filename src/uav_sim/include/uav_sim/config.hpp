@@ -109,6 +109,8 @@ struct RewardParams {
   // distance sees a height error only in the last metres (its z share is dz^2 / 2d): without
   // this, nothing holds the altitude and policies leave through the roof or pass over the goal.
   double altitude_cost = 0.0;
+  // The same per metre of sideways error |y - y_goal| (the goal's y is jittered per episode).
+  double lateral_cost = 0.0;
   // Near-goal shaping, added to the progress term as the potential difference
   // c * (exp(-(d_t / w)^2) - exp(-(d_{t-1} / w)^2)), d as progressDistance measures it. The
   // linear term pays 10 per metre everywhere, so the last half metre into the goal sphere pays

@@ -81,6 +81,7 @@ void forEachConfigField(SimConfig& c, Visitor&& visit) {
   visit("reward/gamma", r.gamma);
   visit("reward/progress_time_cost", r.progress_time_cost);
   visit("reward/altitude_cost", r.altitude_cost);
+  visit("reward/lateral_cost", r.lateral_cost);
   visit("reward/goal_shaping_coeff", r.goal_shaping_coeff);
   visit("reward/goal_shaping_width_m", r.goal_shaping_width_m);
   visit("reward/crash_contact_s", r.crash_contact_s);

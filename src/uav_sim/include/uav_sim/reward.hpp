@@ -12,6 +12,7 @@ struct RewardInputs {
   double prev_goal_distance_m = 0.0;   // d_{t-1}, as progressDistance measures it
   double goal_distance_m = 0.0;        // d_t
   double altitude_error_m = 0.0;       // |z_t - z_goal|
+  double lateral_error_m = 0.0;        // |y_t - y_goal|
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
   Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();       // v_t

@@ -130,27 +130,39 @@ TEST(Episode, ReachingTheGoalTerminatesWithGoalRewardAndZeroTerminalPotential) {
   EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.45);
 }
 
+// Flies ahead at 1 m/s from a reset of `ep` until the episode ends (at most 200 steps) and checks
+// every step's progress term against expected(d_{t-1}, d_t), the 3-D distances to the goal.
+struct GoalFlight {
+  double start_d = 0.0, last_d = 0.0, sum_progress = 0.0;
+  StepInfo last;
+};
+GoalFlight flyAhead(const SimConfig& config, const CustomEpisode& ep, uint64_t seed,
+                    const std::function<double(double, double)>& expected) {
+  Simulator sim(config);
+  sim.reset(ep, seed);
+  GoalFlight f;
+  f.start_d = f.last_d = (sim.state().position_m - ep.goal_m).norm();
+  for (int k = 0; k < 200 && !f.last.done(); ++k) {
+    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
+    f.last = sim.step();
+    const double d = (sim.state().position_m - ep.goal_m).norm();
+    EXPECT_NEAR(f.last.reward.progress, expected(f.last_d, d), 1e-9);
+    f.sum_progress += f.last.reward.progress;
+    f.last_d = d;
+  }
+  return f;
+}
+
 TEST(Episode, DistanceProgressUsesTheRealDistanceAtTheTerminalStep) {
   CustomEpisode ep = emptyCorridor();
   ep.goal_m = Eigen::Vector3d(4.0, 0.0, 1.5);
-  Simulator sim(SimConfig{});  // progress_mode 0 is the default
-  sim.reset(ep, 43);
-  double prev_d = (sim.state().position_m - ep.goal_m).norm();
-  double sum_progress = 0.0;
-  StepInfo last;
-  for (int k = 0; k < 200 && !last.done(); ++k) {
-    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
-    last = sim.step();
-    const double d = (sim.state().position_m - ep.goal_m).norm();
-    EXPECT_NEAR(last.reward.progress, sim.config().reward.progress_coeff * (prev_d - d), 1e-9);
-    sum_progress += last.reward.progress;
-    prev_d = d;
-  }
-  ASSERT_TRUE(last.reached_goal);
+  const SimConfig config;  // progress_mode 0 is the default
+  const double k = config.reward.progress_coeff;
+  const GoalFlight f = flyAhead(config, ep, 43, [k](double prev_d, double d) { return k * (prev_d - d); });
+  ASSERT_TRUE(f.last.reached_goal);
   // Telescopes to k * (d_0 - d_T): no windfall at the terminal step.
-  const double d0 = (ep.start_m - ep.goal_m).norm();
-  EXPECT_NEAR(sum_progress, sim.config().reward.progress_coeff * (d0 - prev_d), 1e-6);
-  EXPECT_LT(last.reward.progress, sim.config().reward.progress_coeff * 0.15);
+  EXPECT_NEAR(f.sum_progress, k * (f.start_d - f.last_d), 1e-6);
+  EXPECT_LT(f.last.reward.progress, k * 0.15);
 }
 
 // Flies `steps` control steps at `sp` from a reset of the empty corridor and checks every step's
@@ -222,26 +234,15 @@ TEST(Episode, GoalShapingPaysThePotentialDifferenceNearTheGoal) {
   config.reward.goal_shaping_width_m = 0.5;
   CustomEpisode ep = emptyCorridor();
   ep.goal_m = ep.start_m + Eigen::Vector3d(1.5, 0.0, 0.0);
-  Simulator sim(config);
-  sim.reset(ep, 47);
-  const auto phi = [&](double d) { return 100.0 * std::exp(-(d / 0.5) * (d / 0.5)); };
-  double prev_d = (sim.state().position_m - ep.goal_m).norm();
-  const double d0 = prev_d;
-  double sum_progress = 0.0;
-  StepInfo last;
-  for (int k = 0; k < 200 && !last.done(); ++k) {
-    sim.setSetpoint(Setpoint{1.0, 0.0, 0.0, 0.0});
-    last = sim.step();
-    const double d = (sim.state().position_m - ep.goal_m).norm();
-    EXPECT_NEAR(last.reward.progress, config.reward.progress_coeff * (prev_d - d) + phi(d) - phi(prev_d), 1e-9);
-    EXPECT_NEAR(goalShapingPotential(config.reward, d), phi(d), 1e-12);
-    sum_progress += last.reward.progress;
-    prev_d = d;
-  }
-  ASSERT_TRUE(last.reached_goal);
+  const double k = config.reward.progress_coeff;
+  const auto phi = [](double d) { return 100.0 * std::exp(-(d / 0.5) * (d / 0.5)); };
+  for (const double d : {0.0, 0.3, 1.0}) EXPECT_NEAR(goalShapingPotential(config.reward, d), phi(d), 1e-12);
+  const GoalFlight f =
+      flyAhead(config, ep, 47, [&](double prev_d, double d) { return k * (prev_d - d) + phi(d) - phi(prev_d); });
+  ASSERT_TRUE(f.last.reached_goal);
   // Telescopes: the shaping adds phi(d_T) - phi(d_0), most of c, to the flight into the goal.
-  EXPECT_NEAR(sum_progress, config.reward.progress_coeff * (d0 - prev_d) + phi(prev_d) - phi(d0), 1e-6);
-  EXPECT_GT(phi(prev_d) - phi(d0), 60.0);
+  EXPECT_NEAR(f.sum_progress, k * (f.start_d - f.last_d) + phi(f.last_d) - phi(f.start_d), 1e-6);
+  EXPECT_GT(phi(f.last_d) - phi(f.start_d), 60.0);
 }
 
 TEST(Episode, InvalidGoalShapingIsRefused) {

@@ -15,6 +15,7 @@ double progressDistance(const RewardParams& p, const Eigen::Vector3d& offset_m) 
 }
 
 double goalShapingPotential(const RewardParams& p, double distance_m) {
+  if (p.goal_shaping_coeff == 0.0) return 0.0;  // off (the default): no exp() per step
   const double u = distance_m / p.goal_shaping_width_m;
   return p.goal_shaping_coeff * std::exp(-u * u);
 }

@@ -39,19 +39,15 @@ const std::optional<EpisodeMessage>& ScanSync::ring(size_t age) const {
 }
 
 const EpisodeMessage* ScanSync::episodeFor(int64_t stamp_ns) const {
-  const EpisodeMessage* chosen = nullptr;
-  for (size_t age = 1; age <= episodes_.size(); ++age) {
-    const std::optional<EpisodeMessage>& m = ring(age);
-    if (!m) break;
-    if (chosen == nullptr) chosen = &*m;
-    if (m->stamp_ns == stamp_ns) return &*m;
-  }
-  return chosen;
+  if (const EpisodeMessage* exact = exactEpisode(stamp_ns)) return exact;
+  return ring(1) ? &*ring(1) : nullptr;
 }
 
 const EpisodeMessage* ScanSync::exactEpisode(int64_t stamp_ns) const {
-  for (const std::optional<EpisodeMessage>& m : episodes_) {
-    if (m && m->stamp_ns == stamp_ns) return &*m;
+  for (size_t age = 1; age <= episodes_.size(); ++age) {  // newest first
+    const std::optional<EpisodeMessage>& m = ring(age);
+    if (!m) break;
+    if (m->stamp_ns == stamp_ns) return &*m;
   }
   return nullptr;
 }

@@ -22,6 +22,7 @@ catkin_package(
 # ---- uav_sim_core: ROS-free (ODE + Eigen only) -------------------------------------------
 add_library(uav_sim_core
   src/layout.cpp
+  src/endpoints.cpp
   src/world.cpp
   src/quadrotor.cpp
   src/controller.cpp
@@ -47,6 +48,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_lidar.cpp
     test/test_contact.cpp
     test/test_episode.cpp
+    test/test_endpoints.cpp
     test/test_layout.cpp
     test/test_episode_metrics.cpp
     test/test_episode_schedule.cpp

@@ -100,3 +100,6 @@ world:                  # corridor along +x from x = 0, y in [-width/2, width/2]
   obstacle_density_per_m2: 0.05
   moving_obstacle_count: 6
   moving_obstacle_speed_mps: 1.0
+  goal_jitter_x_m: 0.0        # training only: goal x drawn in goal_x_m +- this (<= 1 m)
+  goal_jitter_z_m: 0.0        # training only: goal z drawn in start_altitude_m +- this
+  random_start_fraction: 0.0  # training only: share of episodes starting at a random clear point

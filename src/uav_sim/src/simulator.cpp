@@ -4,6 +4,7 @@
 
 #include "random.hpp"
 #include "uav_sim/controller.hpp"
+#include "uav_sim/endpoints.hpp"
 #include "uav_sim/lidar.hpp"
 #include "uav_sim/quadrotor.hpp"
 #include "uav_sim/reward.hpp"
@@ -61,6 +62,7 @@ struct Simulator::Impl {
     if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
       throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
     }
+    validateEndpointOptions(c.world);
     dt_s = 1.0 / c.physics_rate_hz;
     configured_goal_radius_m = c.reward.goal_radius_m;
   }
@@ -264,12 +266,9 @@ Simulator::~Simulator() = default;
 EpisodeStart Simulator::reset(int layout_id, uint64_t seed) {
   if (!isValidLayout(layout_id)) throw std::invalid_argument("invalid layout id " + std::to_string(layout_id));
   const Layout& layout = impl_->cachedLayout(layout_id);
-  const WorldParams& w = impl_->config.world;
   std::mt19937_64 rng(mixSeed(seed) ^ mixSeed(static_cast<uint64_t>(layout_id)));
-  const double start_y = uniform(rng, -kEndpointJitterY_m, kEndpointJitterY_m);
-  const double goal_y = uniform(rng, -kEndpointJitterY_m, kEndpointJitterY_m);
-  return impl_->begin(layout, Eigen::Vector3d(w.start_x_m, start_y, w.start_altitude_m), 0.0,
-                      Eigen::Vector3d(w.goal_x_m, goal_y, w.start_altitude_m), seed);
+  const Endpoints e = drawEndpoints(rng, layout, impl_->config.world, impl_->config.vehicle.collision_radius_m);
+  return impl_->begin(layout, e.start_m, 0.0, e.goal_m, seed);
 }
 
 EpisodeStart Simulator::reset(const CustomEpisode& custom, uint64_t seed) {

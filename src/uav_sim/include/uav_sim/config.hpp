@@ -133,6 +133,14 @@ struct WorldParams {
   double obstacle_density_per_m2 = 0.05;   // static obstacles per m^2 of floor
   int moving_obstacle_count = 6;           // dynamic layouts
   double moving_obstacle_speed_mps = 1.0;  // dynamic layouts
+  // Training-distribution options (0 = off, the task). The goal's x and z are drawn per episode
+  // from goal_x_m +- goal_jitter_x_m and start_altitude_m +- goal_jitter_z_m, so that a policy
+  // cannot find the goal's x and height from the lidar and altimeter alone.
+  double goal_jitter_x_m = 0.0;  // <= kClearZone_m - 0.5: the goal stays in the clear zone
+  double goal_jitter_z_m = 0.0;
+  // This fraction of episodes starts at a random clear point between the start and the goal
+  // instead of at start_x_m (a reverse curriculum: the last metres are practised from the start).
+  double random_start_fraction = 0.0;
 };
 
 struct SimConfig {

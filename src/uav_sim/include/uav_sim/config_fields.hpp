@@ -98,6 +98,9 @@ void forEachConfigField(SimConfig& c, Visitor&& visit) {
   visit("world/obstacle_density_per_m2", w.obstacle_density_per_m2);
   visit("world/moving_obstacle_count", w.moving_obstacle_count);
   visit("world/moving_obstacle_speed_mps", w.moving_obstacle_speed_mps);
+  visit("world/goal_jitter_x_m", w.goal_jitter_x_m);
+  visit("world/goal_jitter_z_m", w.goal_jitter_z_m);
+  visit("world/random_start_fraction", w.random_start_fraction);
 }
 
 }  // namespace uav_sim

@@ -8,6 +8,7 @@ action_limits: [3.0, 1.0, 1.0, 1.0]
 log_std_init: -1.0       # sigma ~0.37 at the start (docs/design.md, action); clamped below
 log_std_min: -5.0
 log_std_max: 0.0
+state_input_gain: 1.0    # first-layer weights of the 11 non-lidar inputs drawn x this (docs/training.md, probe R1)
 
 steps_per_update: 2048   # rollout length
 total_steps: 3000000

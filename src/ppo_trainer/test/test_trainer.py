@@ -217,3 +217,13 @@ def test_annealed_learning_rate_falls_linearly_to_zero_at_total_steps(tmp_path):
     for step, lr in rates:  # set from the steps trained before each update
         assert lr == pytest.approx(1e-3 * (1.0 - step / 1024))
     assert rates[0][1] == pytest.approx(1e-3) and rates[2][1] < rates[1][1] < rates[0][1]
+
+
+def test_state_input_gain_scales_the_first_layer_weights_of_the_non_lidar_inputs_only(tmp_path):
+    base = make_trainer(tmp_path / "a", Clock())
+    gained = make_trainer(tmp_path / "b", Clock(), state_input_gain=10.0)
+    w0, w1 = base.model.encoder[0].weight.detach(), gained.model.encoder[0].weight.detach()
+    np.testing.assert_allclose(w1[:, :360].numpy(), w0[:, :360].numpy())  # same seed, same draws
+    np.testing.assert_allclose(w1[:, 360:].numpy(), 10.0 * w0[:, 360:].numpy(), rtol=1e-6)
+    with pytest.raises(ValueError, match="state_input_gain"):
+        make_trainer(tmp_path / "c", Clock(), state_input_gain=0.0)

@@ -23,7 +23,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ppo_trainer.fused_lstm import lstm_sequence
-from ppo_trainer.observation import OBS_DIM
+from ppo_trainer.observation import LIDAR_BINS, OBS_DIM
 
 VARIANTS = ("mlp", "lstm", "transformer", "dual")
 FUSIONS = ("gate", "sum", "concat")
@@ -178,6 +178,16 @@ def _band_allowed(starts: Tensor, window: int, n_queries: int) -> Tensor:
     band = (s <= t) & (s > t - window)  # (Q, S)
     same = episode[:, seq - n_queries:, None] == episode[:, None, :]  # (B, Q, S)
     return band[None] & same
+
+
+def scale_state_inputs(model: "PolicyNet", gain: float) -> None:
+    """Multiplies the first encoder layer's weights of the non-lidar inputs by gain. At the
+    orthogonal init the 360 lidar inputs make ~95 % of a unit's pre-activation and the three
+    goal inputs ~4 %; Adam moves every weight at about the same rate, so the policy's response
+    to the goal grows slowly from that start (docs/training.md, probe R1). An init choice only:
+    the weight file and inference are unchanged."""
+    with torch.no_grad():
+        model.encoder[0].weight[:, LIDAR_BINS:] *= gain
 
 
 def _orthogonal(layer: nn.Linear, gain: float) -> None:

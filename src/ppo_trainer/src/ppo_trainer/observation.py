@@ -9,4 +9,5 @@ altitude / 5 m (1). Weight files name the version they were trained on.
 
 OBS_VERSION = 3
 GOAL_OFFSET_SCALE_M = (2.0, 2.0, 2.0)
+LIDAR_BINS = 360  # the first LIDAR_BINS inputs are the lidar; the rest the vehicle and goal state
 OBS_DIM = 371

@@ -42,7 +42,7 @@ from ppo_trainer import lcm_codec as codec
 from ppo_trainer.curriculum import Curriculum, CurriculumConfig
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
 from ppo_trainer.lcm_codec import Announce, Chunk, Status
-from ppo_trainer.model import PolicyConfig, PolicyNet
+from ppo_trainer.model import PolicyConfig, PolicyNet, scale_state_inputs
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
 from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
 from ppo_trainer.segments import SegmentBuilder
@@ -62,6 +62,9 @@ class TrainerConfig:
     log_std_init: float = -1.0
     log_std_min: float = -5.0
     log_std_max: float = 0.0
+    # The first encoder layer's weights for the 11 non-lidar inputs (velocity, gravity, goal,
+    # altitude) are drawn this many times larger than the lidar's (docs/training.md, probe R1).
+    state_input_gain: float = 1.0
     # PPO (paper Table 1; DESIGN 5)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
@@ -155,7 +158,10 @@ class Trainer:
         self.t0 = clock()
         torch.manual_seed(cfg.seed)
         np.random.seed(cfg.seed)
+        if not cfg.state_input_gain > 0:
+            raise ValueError(f"state_input_gain must be > 0, got {cfg.state_input_gain}")
         self.model = PolicyNet(cfg.policy_config())
+        scale_state_inputs(self.model, cfg.state_input_gain)
         self.updater = PPOUpdater(self.model, cfg.ppo, seed=cfg.seed)
         self.scaler = RewardScaler(cfg.ppo.gamma, cfg.reward_clip)
         self.obs_rms = RunningMeanStd.of_shape((self.model.config.obs_dim,))

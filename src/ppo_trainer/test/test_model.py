@@ -334,3 +334,14 @@ def test_context_is_none_and_ignored_without_transformer(variant):
     with torch.no_grad():
         a = model(obs, starts, steps, context=None)
     assert a.mean.shape == (1, 12, 4) and a.value.shape == (1, 12)
+
+
+def test_log_std_init_is_one_number_or_one_per_dimension_and_survives_a_checkpoint_round_trip():
+    per_dim = PolicyConfig(variant="mlp", log_std_init=[-1.0, -1.0, -1.0, -3.0])
+    assert PolicyNet(per_dim).actor_logstd.tolist() == [-1.0, -1.0, -1.0, -3.0]
+    assert PolicyConfig.from_dict(per_dim.to_dict()) == per_dim
+    assert PolicyConfig(variant="mlp", log_std_init=-2).log_std_inits == (-2.0,) * 4
+    with pytest.raises(ValueError, match="one number or 4"):
+        PolicyConfig(variant="mlp", log_std_init=[-1.0, -1.0])
+    with pytest.raises(ValueError, match="must lie in"):
+        PolicyConfig(variant="mlp", log_std_init=[-1.0, -1.0, -1.0, -6.0])

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import torch
@@ -49,8 +49,9 @@ class PolicyConfig:
     layer_norm_eps: float = 1e-5
     obs_clip: float = 10.0
     # State-independent log-std of the action Gaussian (docs/design.md, action): initialised to
-    # -1 (sigma ~0.37 in a space clipped at +-1) and clamped to [-5, 0].
-    log_std_init: float = -1.0
+    # -1 (sigma ~0.37 in a space clipped at +-1) and clamped to [-5, 0]. One number for every
+    # dimension or one per dimension (vx, vy, vz, yaw rate).
+    log_std_init: Union[float, Tuple[float, ...]] = -1.0
     log_std_min: float = -5.0
     log_std_max: float = 0.0
     action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
@@ -83,10 +84,20 @@ class PolicyConfig:
             raise ValueError(f"t_max must be >= 1, got {self.t_max}")
         if not self.log_std_min < self.log_std_max:
             raise ValueError("log_std_min must be below log_std_max")
-        if not self.log_std_min <= self.log_std_init <= self.log_std_max:
-            raise ValueError(f"log_std_init {self.log_std_init} must lie in [log_std_min, log_std_max]")
+        init = self.log_std_init
+        self.log_std_init = float(init) if isinstance(init, (int, float)) else tuple(float(x) for x in init)
+        if len(self.log_std_inits) != self.act_dim:
+            raise ValueError(f"log_std_init must be one number or {self.act_dim}, got {init}")
+        if not all(self.log_std_min <= x <= self.log_std_max for x in self.log_std_inits):
+            raise ValueError(f"log_std_init {init} must lie in [log_std_min, log_std_max]")
         if len(self.action_limits) != self.act_dim or min(self.action_limits) <= 0:
             raise ValueError(f"action_limits must be {self.act_dim} positive numbers")
+
+    @property
+    def log_std_inits(self) -> Tuple[float, ...]:
+        """log_std_init per action dimension."""
+        init = self.log_std_init
+        return (init,) * self.act_dim if isinstance(init, float) else init
 
     @property
     def has_lstm(self) -> bool:
@@ -108,6 +119,8 @@ class PolicyConfig:
         d = asdict(self)
         d["encoder_sizes"] = list(self.encoder_sizes)
         d["action_limits"] = list(self.action_limits)
+        if isinstance(self.log_std_init, tuple):
+            d["log_std_init"] = list(self.log_std_init)
         return d
 
     @classmethod
@@ -252,7 +265,8 @@ class PolicyNet(nn.Module):
                 _orthogonal(getattr(self, name), math.sqrt(2))
         _orthogonal(self.actor_mean, 0.01)
         _orthogonal(self.critic, 1.0)
-        nn.init.constant_(self.actor_logstd, self.config.log_std_init)
+        with torch.no_grad():
+            self.actor_logstd.copy_(torch.tensor(self.config.log_std_inits))
 
     # ----- pieces of both forms: a vector (one step) or (B, T, .) rows -----
     def normalise(self, obs: Tensor) -> Tensor:

@@ -31,7 +31,7 @@ import re
 import signal
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 import torch
@@ -59,7 +59,7 @@ class TrainerConfig:
     window: int = 64
     t_max: int = 600
     action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
-    log_std_init: float = -1.0
+    log_std_init: Union[float, Tuple[float, ...]] = -1.0  # one number or one per action dimension
     log_std_min: float = -5.0
     log_std_max: float = 0.0
     # The first encoder layer's weights for the 11 non-lidar inputs (velocity, gravity, goal,
@@ -113,6 +113,8 @@ class TrainerConfig:
             raise ValueError(f"unknown ppo config keys: {sorted(set(ppo) - ppo_names)}")
         if "action_limits" in d:
             d["action_limits"] = tuple(float(a) for a in d["action_limits"])
+        if isinstance(d.get("log_std_init"), list):
+            d["log_std_init"] = tuple(float(a) for a in d["log_std_init"])
         return cls(ppo=PPOConfig(**ppo), curriculum=curriculum, **d)
 
     @classmethod
@@ -123,6 +125,8 @@ class TrainerConfig:
     def to_dict(self) -> Dict[str, Any]:
         d = asdict(self)
         d["action_limits"] = list(self.action_limits)
+        if isinstance(self.log_std_init, tuple):
+            d["log_std_init"] = list(self.log_std_init)
         return d
 
     def policy_config(self) -> PolicyConfig:

@@ -1,5 +1,5 @@
 # Every target does its own set-up (scripts/setup.sh is idempotent and quick when all is there).
-.PHONY: setup build test bench fly train eval clean
+.PHONY: setup build test bench fly train eval select clean
 
 setup:
 	bash scripts/setup.sh
@@ -38,6 +38,14 @@ eval:
 	@test -n "$(WEIGHTS)" || { echo "make eval: WEIGHTS=FILE is required (a .uavw weight file), e.g. make eval WEIGHTS=results/policy.uavw SET=static" >&2; exit 2; }
 	@$(MAKE) --no-print-directory build
 	WEIGHTS="$(WEIGHTS)" SET="$(SET)" EPISODES="$(EVAL_EPISODES)" SEED="$(SEED)" OUT="$(OUT)" bash scripts/eval.sh
+
+# Weight selection (docs/training.md): every file a run kept, flown on validation episodes
+# (static, 48, seed 3: not the reported seed); the best is copied to RUN/weights/policy_selected.uavw.
+#   make select RUN=runs/train
+select:
+	@test -n "$(RUN)" || { echo "make select: RUN=DIR is required (a make train run directory), e.g. make select RUN=runs/train" >&2; exit 2; }
+	@$(MAKE) --no-print-directory build
+	bash -c 'source scripts/env.sh && "$${PYTHON}" -m ppo_trainer.select_weights --run "$(RUN)"'
 
 clean:
 	rm -rf catkin_ws/build catkin_ws/devel

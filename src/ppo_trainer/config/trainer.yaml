@@ -48,6 +48,7 @@ curriculum:
 out_dir: runs/train
 checkpoint_every: 1
 keep_weight_files: 5
+snapshot_every: 50       # these versions are kept too: make select picks among them (docs/training.md)
 resume: true
 
 lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"

@@ -227,3 +227,14 @@ def test_state_input_gain_scales_the_first_layer_weights_of_the_non_lidar_inputs
     np.testing.assert_allclose(w1[:, 360:].numpy(), 10.0 * w0[:, 360:].numpy(), rtol=1e-6)
     with pytest.raises(ValueError, match="state_input_gain"):
         make_trainer(tmp_path / "c", Clock(), state_input_gain=0.0)
+
+
+def test_snapshots_every_n_versions_outlive_the_last_kept_files(tmp_path):
+    tr = make_trainer(tmp_path, Clock(), keep_weight_files=2, snapshot_every=3)
+    for _ in range(7):
+        tr.version += 1
+        tr._export()
+    kept = sorted(p.name for p in (tmp_path / "weights").glob("policy_0*.uavw"))
+    assert kept == ["policy_000000.uavw", "policy_000003.uavw", "policy_000006.uavw", "policy_000007.uavw"]
+    with pytest.raises(ValueError, match="snapshot_every"):
+        make_trainer(tmp_path / "b", Clock(), snapshot_every=-1)

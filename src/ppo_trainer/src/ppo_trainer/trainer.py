@@ -85,6 +85,8 @@ class TrainerConfig:
     out_dir: str = "runs/train"
     checkpoint_every: int = 1
     keep_weight_files: int = 5
+    # Every version divisible by this is kept too (0: none), for select_weights.
+    snapshot_every: int = 0
     resume: bool = True
     # LCM (docs/lcm_protocol.md)
     lcm_url: str = codec.DEFAULT_URL
@@ -162,6 +164,8 @@ class Trainer:
         self.t0 = clock()
         torch.manual_seed(cfg.seed)
         np.random.seed(cfg.seed)
+        if cfg.snapshot_every < 0:
+            raise ValueError(f"snapshot_every must be >= 0, got {cfg.snapshot_every}")
         if not cfg.state_input_gain > 0:
             raise ValueError(f"state_input_gain must be > 0, got {cfg.state_input_gain}")
         self.model = PolicyNet(cfg.policy_config())
@@ -253,7 +257,9 @@ class Trainer:
         write_bytes_atomic(path, data)
         write_bytes_atomic(os.path.join(self.weights_dir, "policy_latest.uavw"), data)
         for old in sorted(f for f in os.listdir(self.weights_dir) if re.fullmatch(r"policy_\d{6}\.uavw", f)):
-            if int(old[7:13]) <= self.version - self.cfg.keep_weight_files:
+            kept = int(old[7:13])
+            snapshot = self.cfg.snapshot_every > 0 and kept % self.cfg.snapshot_every == 0
+            if kept <= self.version - self.cfg.keep_weight_files and not snapshot:
                 os.unlink(os.path.join(self.weights_dir, old))
         self.stage_of_version[self.version] = self.curriculum.stage
         self.announce = Announce(version=self.version, sha256=hashlib.sha256(data).digest(), path=path,

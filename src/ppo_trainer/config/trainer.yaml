@@ -5,10 +5,10 @@ fusion: null             # dual only: gate (default) | sum | concat
 window: 64               # attention window W
 t_max: 600
 action_limits: [3.0, 1.0, 1.0, 1.0]
-log_std_init: -1.0       # sigma ~0.37 at the start (docs/design.md, action); clamped below
+log_std_init: [-1.0, -1.0, -1.0, -3.0]  # sigma ~0.37 for vx, vy, vz, 0.05 for the yaw rate (probe T1); clamped below
 log_std_min: -5.0
 log_std_max: 0.0
-state_input_gain: 1.0    # first-layer weights of the 11 non-lidar inputs drawn x this (docs/training.md, probe R1)
+state_input_gain: 10.0   # first-layer weights of the 11 non-lidar inputs drawn x this (docs/training.md, probes R1, T1)
 
 steps_per_update: 2048   # rollout length
 total_steps: 3000000

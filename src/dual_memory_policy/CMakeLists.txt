@@ -9,7 +9,7 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp std_msgs std_srvs geometry_msgs sensor_msgs
-  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs)
+  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm)
 find_package(Eigen3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 
@@ -31,8 +31,8 @@ add_library(dual_memory_policy_core
   src/core/observation.cpp
 )
 target_include_directories(dual_memory_policy_core PUBLIC include)
-# uav_nav_lcm/hex.hpp only (header-only): the core links nothing of uav_nav_msgs.
-target_include_directories(dual_memory_policy_core PRIVATE ${uav_nav_msgs_INCLUDE_DIRS})
+# uav_nav_lcm/hex.hpp only (header-only): the core links nothing of uav_nav_lcm.
+target_include_directories(dual_memory_policy_core PRIVATE ${uav_nav_lcm_INCLUDE_DIRS})
 target_include_directories(dual_memory_policy_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_core PUBLIC OpenSSL::Crypto PRIVATE nlohmann_json::nlohmann_json)
 # The kernels (linear.cpp, attention_layer.cpp) are AVX2/FMA (x86-64-v3, present on every
@@ -132,7 +132,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_policy_allocation test/test_policy_allocation.cpp src/core/linear.cpp
     src/core/attention_layer.cpp
     src/core/model_config.cpp src/core/weight_file.cpp src/core/policy.cpp)
-  target_include_directories(test_policy_allocation PRIVATE include ${uav_nav_msgs_INCLUDE_DIRS})
+  target_include_directories(test_policy_allocation PRIVATE include ${uav_nav_lcm_INCLUDE_DIRS})
   target_include_directories(test_policy_allocation SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIRS})
   target_link_libraries(test_policy_allocation OpenSSL::Crypto nlohmann_json::nlohmann_json gtest_main)
   target_compile_options(test_policy_allocation PRIVATE ${DMP_KERNEL_OPTIONS} -UNDEBUG)
@@ -142,7 +142,7 @@ if(CATKIN_ENABLE_TESTING)
 endif()
 
 # ---- policy_node: thin roscpp wrapper, its ROS-free logic test, integration rostests -------------
-# experience_streamer, stream_producer: the LCM producer of ~stream (uav_nav_lcm, from uav_nav_msgs).
+# experience_streamer, stream_producer: the LCM producer of ~stream (the uav_nav_lcm package).
 set(DMP_NODE_LOGIC_SOURCES  # ROS-free: the gtest test_node_logic compiles them too
   src/node/node_logic.cpp
   src/node/scan_sync.cpp

@@ -12,4 +12,5 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <test_depend>uav_nav_lcm</test_depend>  <!-- lcm_interop_probe of test_lcm_interop.py -->
 </package>

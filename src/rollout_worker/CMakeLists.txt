@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra)
 
 # Only the three ROS-free cores (uav_sim_core, dual_memory_policy_core, uav_nav_lcm): the worker
 # sends no ROS traffic and includes no ROS header.
-find_package(catkin REQUIRED COMPONENTS uav_sim dual_memory_policy uav_nav_msgs)
+find_package(catkin REQUIRED COMPONENTS uav_sim dual_memory_policy uav_nav_lcm)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(YAML REQUIRED yaml-0.1)

@@ -8,7 +8,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>uav_sim</depend>
   <depend>dual_memory_policy</depend>
-  <depend>uav_nav_msgs</depend>
+  <depend>uav_nav_lcm</depend>
   <build_depend>eigen</build_depend>
   <build_depend>libyaml-dev</build_depend>
   <test_depend>gtest</test_depend>

@@ -4,12 +4,14 @@ find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msg
 add_message_files(FILES EpisodeStep.msg TrainerStats.msg)
 add_service_files(FILES ResetEpisode.srv ReloadWeights.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-catkin_package(INCLUDE_DIRS include LIBRARIES uav_nav_lcm
-  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 # ---- LCM types (lcm/*.lcm), generated at build time, never checked in -----------------------
 # C++ with Debian's lcm-gen (matches Debian's liblcm); Python with the PyPI wheel's lcm-gen in the
 # venv beside PYTHON_EXECUTABLE (Debian 1.3.1's Python output for boolean arrays is a lazy map).
+# The C++ headers (uavnav/*.hpp) land in the devel include dir, which the message generation
+# already exports; the target uav_nav_msgs_lcm is exported below, so that every package that
+# depends on uav_nav_msgs (uav_nav_lcm first) can order itself after it through
+# catkin_EXPORTED_TARGETS.
 get_filename_component(_py_bin_dir "${PYTHON_EXECUTABLE}" DIRECTORY)
 find_program(LCM_GEN_CPP lcm-gen PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(LCM_GEN_PY lcm-gen PATHS "${_py_bin_dir}" NO_DEFAULT_PATH)
@@ -41,34 +43,5 @@ add_custom_command(
   COMMENT "lcm-gen: ${LCM_TYPES}")
 add_custom_target(uav_nav_msgs_lcm ALL DEPENDS ${_lcm_outputs})
 
-# ---- uav_nav_lcm: producer side of the LCM protocol (docs/lcm_protocol.md) -------------------
-# HMAC envelopes (OpenSSL), sealed publishing, ChunkWriter, announce receiver and follower, status
-# reporter, the end-reason and reward-term rules; no ROS headers.
-find_package(OpenSSL REQUIRED)
-find_library(LCM_LIBRARY lcm)
-if(NOT LCM_LIBRARY)
-  message(FATAL_ERROR "liblcm (Debian liblcm-dev) not found: run scripts/setup.sh")
-endif()
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-find_package(Threads REQUIRED)
-add_library(uav_nav_lcm src/envelope.cpp src/sealed_publisher.cpp src/chunk_writer.cpp src/announce_receiver.cpp
-  src/announce_follower.cpp src/producer_status.cpp)
-target_include_directories(uav_nav_lcm PUBLIC include "${_lcm_cpp_dir}")
-target_compile_options(uav_nav_lcm PRIVATE -Wall -Wextra)
-target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto Threads::Threads)
-add_dependencies(uav_nav_lcm uav_nav_msgs_lcm)
-
-add_executable(lcm_interop_probe src/lcm_interop_probe.cpp)
-target_compile_options(lcm_interop_probe PRIVATE -Wall -Wextra)
-target_link_libraries(lcm_interop_probe uav_nav_lcm)
-
-if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_uav_nav_lcm test/test_main.cpp test/test_envelope.cpp test/test_chunk_writer.cpp
-    test/test_announce_receiver.cpp test/test_announce_follower.cpp test/test_producer_status.cpp
-    test/test_end_reason.cpp test/test_reward_terms.cpp)
-  if(TARGET test_uav_nav_lcm)
-    target_compile_options(test_uav_nav_lcm PRIVATE -Wall -Wextra)
-    target_link_libraries(test_uav_nav_lcm uav_nav_lcm)
-  endif()
-endif()
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs
+  EXPORTED_TARGETS uav_nav_msgs_lcm)

@@ -15,6 +15,7 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>uav_nav_msgs</depend>
+  <depend>uav_nav_lcm</depend>
   <build_depend>eigen</build_depend>
   <build_depend>libode-dev</build_depend>
   <test_depend>rostest</test_depend>

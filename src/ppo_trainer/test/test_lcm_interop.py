@@ -19,10 +19,10 @@ URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 
 def find_probe() -> str:
     for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(":"):
-        path = os.path.join(prefix, "lib", "uav_nav_msgs", "lcm_interop_probe")
+        path = os.path.join(prefix, "lib", "uav_nav_lcm", "lcm_interop_probe")
         if prefix and os.access(path, os.X_OK):
             return path
-    pytest.fail("lcm_interop_probe not built: build uav_nav_msgs and source its devel space")
+    pytest.fail("lcm_interop_probe not built: build uav_nav_lcm and source its devel space")
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs
-  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm)
+  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED ode)

@@ -16,6 +16,7 @@
   <depend>tf2_ros</depend>
   <depend>uav_nav_msgs</depend>
   <depend>uav_nav_lcm</depend>
+  <depend>uav_nav_ros</depend>
   <build_depend>eigen</build_depend>
   <build_depend>libode-dev</build_depend>
   <test_depend>rostest</test_depend>

@@ -1,5 +1,7 @@
 #include "policy_params.hpp"
 
+#include "uav_nav_ros/unknown_params.hpp"
+
 #include <cctype>
 #include <cmath>
 #include <iterator>
@@ -120,16 +122,7 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
 }
 
 std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh) {
-  const std::set<std::string> known(std::begin(kParamNames), std::end(kParamNames));
-  std::vector<std::string> all, unknown;
-  if (!pnh.getParamNames(all)) return unknown;
-  const std::string prefix = pnh.getNamespace() + "/";
-  for (const std::string& full : all) {
-    if (full.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string name = full.substr(prefix.size());
-    if (known.count(name) == 0) unknown.push_back(name);
-  }
-  return unknown;
+  return uav_nav_ros::unknownParams(pnh, {std::begin(kParamNames), std::end(kParamNames)});
 }
 
 std::string framePrefix(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,

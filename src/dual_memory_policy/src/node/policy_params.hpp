@@ -48,7 +48,8 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh);
 std::string framePrefix(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,
                         const PolicyNodeParams& params);
 
-// Names under pnh's namespace that readPolicyNodeParams does not know (YAML typos).
+// Names under pnh's namespace that readPolicyNodeParams does not know (YAML typos):
+// uav_nav_ros::unknownParams over its names.
 std::vector<std::string> unknownPolicyNodeParams(const ros::NodeHandle& pnh);
 
 }  // namespace node

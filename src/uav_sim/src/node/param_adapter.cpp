@@ -1,5 +1,6 @@
 #include "param_adapter.hpp"
 
+#include "uav_nav_ros/unknown_params.hpp"
 #include "uav_sim/config_fields.hpp"
 #include "uav_sim/simulator.hpp"
 
@@ -134,17 +135,7 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh) {
   std::set<std::string> known(std::begin(kOtherParamNames), std::end(kOtherParamNames));
   SimConfig scratch;
   forEachConfigField(scratch, [&known](const std::string& name, auto&) { known.insert(name); });
-
-  std::vector<std::string> all;
-  std::vector<std::string> unknown;
-  if (!pnh.getParamNames(all)) return unknown;
-  const std::string prefix = pnh.getNamespace() + "/";
-  for (const std::string& full : all) {
-    if (full.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string name = full.substr(prefix.size());
-    if (known.count(name) == 0) unknown.push_back(name);
-  }
-  return unknown;
+  return uav_nav_ros::unknownParams(pnh, known);
 }
 
 }  // namespace uav_sim

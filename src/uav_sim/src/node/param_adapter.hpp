@@ -37,7 +37,8 @@ NodeParams readNodeParams(const ros::NodeHandle& pnh);
 // Every SimConfig parameter as (name relative to ~, value), in config.hpp order.
 std::vector<std::pair<std::string, double>> simConfigParams(const SimConfig& config);
 
-// Names under pnh's namespace that neither reader knows (typos in a YAML file), relative to it.
+// Names under pnh's namespace that neither reader knows (typos in a YAML file), relative to it:
+// uav_nav_ros::unknownParams over the readers' names.
 std::vector<std::string> unknownParams(const ros::NodeHandle& pnh);
 
 }  // namespace uav_sim

@@ -1,11 +1,10 @@
 cmake_minimum_required(VERSION 3.10)
 project(uav_nav_lcm)
 
+# C++17 and -Wall -Wextra for the library, the probe and the gtest (the build type comes from
+# scripts/build.sh, Release).
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
-endif()
 add_compile_options(-Wall -Wextra)
 
 # uav_nav_msgs only for its generated LCM types (uavnav/*.hpp in its devel include dir) and the

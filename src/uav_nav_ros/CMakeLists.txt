@@ -1,15 +1,8 @@
 cmake_minimum_required(VERSION 3.10)
 project(uav_nav_ros)
 
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
-endif()
-add_compile_options(-Wall -Wextra)
-
 # roscpp helpers shared by the nodes (uav_sim_node, policy_node), which do not depend on each
-# other. Header-only: nothing to build but the test.
+# other. Header-only: nothing to build but the test (C++17 like its consumers, -Wall -Wextra).
 find_package(catkin REQUIRED COMPONENTS roscpp)
 
 catkin_package(
@@ -21,6 +14,8 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest_gtest(rostest_unknown_params test/unknown_params.test test/rostest_unknown_params.cpp)
+  target_compile_features(rostest_unknown_params PRIVATE cxx_std_17)
+  target_compile_options(rostest_unknown_params PRIVATE -Wall -Wextra)
   target_include_directories(rostest_unknown_params PRIVATE include ${catkin_INCLUDE_DIRS})
   target_link_libraries(rostest_unknown_params ${catkin_LIBRARIES})
 endif()

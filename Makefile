@@ -41,11 +41,12 @@ eval:
 
 # Weight selection (docs/training.md): every file a run kept, flown on validation episodes
 # (static, 48, seed 3: not the reported seed); the best is copied to RUN/weights/policy_selected.uavw.
-#   make select RUN=runs/train
+#   make select RUN=runs/train [SELECT_SETS="static dynamic"]
+SELECT_SETS ?= static
 select:
 	@test -n "$(RUN)" || { echo "make select: RUN=DIR is required (a make train run directory), e.g. make select RUN=runs/train" >&2; exit 2; }
 	@$(MAKE) --no-print-directory build
-	bash -c 'source scripts/env.sh && "$${PYTHON}" -m ppo_trainer.select_weights --run "$(RUN)"'
+	bash -c 'source scripts/env.sh && "$${PYTHON}" -m ppo_trainer.select_weights --run "$(RUN)" $(foreach s,$(SELECT_SETS),--set $(s))'
 
 clean:
 	rm -rf catkin_ws/build catkin_ws/devel

@@ -1,11 +1,11 @@
 """Picks a run's weights by a validation evaluation (docs/training.md, Selecting the weights).
 
-    python -m ppo_trainer.select_weights --run DIR [--set static] [--episodes 48] [--seed 3]
+    python -m ppo_trainer.select_weights --run DIR [--set static [--set dynamic ...]] [--episodes 48] [--seed 3]
 
 Flies every weight file the trainer kept in DIR/weights (the snapshots every `snapshot_every`
-versions and the last `keep_weight_files`) deterministically on one set of episodes, prints a
-markdown table (version, success %, median closest approach of the failures, collisions per
-episode) and copies the best to DIR/weights/policy_selected.uavw: the highest success rate,
+versions and the last `keep_weight_files`) deterministically on the episodes of each --set,
+prints a markdown table (version, success % over all of them, median closest approach of the
+failures, collisions per episode) and copies the best to DIR/weights/policy_selected.uavw: the highest success rate,
 ties to the smaller median closest approach, then the newer version. The validation seed must
 not be the one the result is reported on (the model cards use SEED=11), so that the choice does
 not inflate the reported number.
@@ -53,9 +53,11 @@ def candidates(weights_dir: str) -> List[Candidate]:
     return sorted(found, key=lambda c: c.version)
 
 
-def score(c: Candidate, set_name: str, episodes: int, seed: int, worker: str, envs: int) -> None:
+def score(c: Candidate, set_names: List[str], episodes: int, seed: int, worker: str, envs: int) -> None:
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        rows = run_worker(c.path, EVAL_SETS[set_name], episodes, seed, os.path.join(tmp, "rows.csv"), envs, worker)
+        for name in set_names:
+            rows += run_worker(c.path, EVAL_SETS[name], episodes, seed, os.path.join(tmp, f"{name}.csv"), envs, worker)
     success = [r["outcome"] == "success" for r in rows]
     failures = [float(r["closest_goal_m"]) for r, s in zip(rows, success) if not s]
     c.success_pct = 100.0 * sum(success) / len(rows)
@@ -75,11 +77,13 @@ def table(cands: List[Candidate], best: Candidate) -> str:
 def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m ppo_trainer.select_weights", description=__doc__.split("\n\n")[0])
     ap.add_argument("--run", required=True, help="run directory (make train's RUN_DIR)")
-    ap.add_argument("--set", default="static", choices=tuple(EVAL_SETS), help="validation set (default static)")
+    ap.add_argument("--set", action="append", choices=tuple(EVAL_SETS), dest="sets",
+                    help="validation set, repeatable (default static)")
     ap.add_argument("--episodes", type=int, default=48, help="episodes per file (default 48)")
     ap.add_argument("--seed", type=int, default=3, help="validation episode seed (default 3; not the reported one)")
     ap.add_argument("--envs", type=int, default=8, help="environments stepped together (default 8)")
     args = ap.parse_args(argv)
+    args.sets = args.sets or ["static"]
     if args.episodes < 1:
         ap.error("--episodes must be >= 1")
     if args.seed < 1:
@@ -96,12 +100,13 @@ def select(args: argparse.Namespace) -> Candidate:
         raise EvaluationError(f"no policy_NNNNNN.uavw in {weights_dir}")
     worker = find_worker()
     for c in tqdm(cands, desc="select", unit="file"):
-        score(c, args.set, args.episodes, args.seed, worker, args.envs)
+        score(c, args.sets, args.episodes, args.seed, worker, args.envs)
     best = max(cands, key=Candidate.key)
     tmp = os.path.join(weights_dir, f".{SELECTED}.{os.getpid()}.tmp")
     shutil.copyfile(best.path, tmp)
     os.replace(tmp, os.path.join(weights_dir, SELECTED))
-    print(f"### {args.set}, {args.episodes} episodes, seed {args.seed}: {len(cands)} files of {args.run}\n")
+    print(f"### {' + '.join(args.sets)}, {args.episodes} episodes each, seed {args.seed}: "
+          f"{len(cands)} files of {args.run}\n")
     print(table(cands, best))
     print(f"\nselected version {best.version} -> {os.path.join(weights_dir, SELECTED)}")
     return best

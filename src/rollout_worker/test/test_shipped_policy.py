@@ -4,11 +4,11 @@ training layouts; they must carry the vehicle down the corridor, to the goal's n
 into the goal sphere in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in ~21 % of the static episodes and fails mostly by hovering beside the goal until the time
-limit. On this test's episodes (seed 7, 36 episodes) it reaches the goal in 10 (seed 3: 16),
-26 come within 2 m of it (seed 3: 26), and episodes end at a mean x of 26.3 m (sd 3.4; seed 3:
-26.4, sd 3.5); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on
-one machine repeats the numbers; the thresholds (4 goals, 16 near, 20 m) leave room for another
+in all 48 static episodes of its reported evaluation (81 % on unseen static layouts, 25 % with
+movers). On this test's episodes (seed 7, 36 episodes) it reaches the goal in all 36 (seed 3:
+36), all come within 2 m of it, and episodes end at a mean x of 28.3 m (sd 0.04; seed 3: 28.3,
+sd 0.09); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one
+machine repeats the numbers; the thresholds (30 goals, 32 near, 27 m) leave room for another
 CPU's rounding (a few episodes ending otherwise), while a change that breaks flying
 (observation, inference, weight loading, simulator) fails them.
 """
@@ -25,10 +25,10 @@ from ppo_trainer import evaluate
 SHIPPED = Path(__file__).resolve().parents[2] / "dual_memory_policy" / "weights" / "dual_gate.uavw"
 EPISODES = 36
 EVAL_SEED = 7
-MIN_MEAN_END_X_M = 20.0
+MIN_MEAN_END_X_M = 27.0
 NEAR_GOAL_M = 2.0
-MIN_NEAR_GOAL_EPISODES = 16
-MIN_GOALS = 4
+MIN_NEAR_GOAL_EPISODES = 32
+MIN_GOALS = 30
 
 
 def test_shipped_weights_fly_down_the_corridor_into_the_goal(tmp_path):

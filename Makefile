@@ -26,7 +26,7 @@ WORKERS ?= 2
 ENVS ?= 8
 LAYOUTS ?= 0-5
 train: build
-	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) bash scripts/train.sh
+	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) INIT_WEIGHTS="$(INIT_WEIGHTS)" bash scripts/train.sh
 
 # Evaluation (scripts/eval.sh, docs/evaluation.md): the weight file flown deterministically on
 # fixed episodes; per-episode CSV rows and a summary with 95 % bootstrap intervals.

@@ -13,6 +13,7 @@
 #   TRAINER_CONFIG  trainer YAML (src/ppo_trainer/config/trainer.yaml)
 #   WORKER_CONFIG   worker YAML (src/rollout_worker/config/rollout_worker.yaml)
 #   WORKER_ARGS     extra worker flags, e.g. "--sim.world.obstacle_density_per_m2=0"
+#   INIT_WEIGHTS    a weight file a fresh run starts from (fine-tuning; ignored on resume)
 #   PREFIX   LCM channel prefix (UAVNAV_<pid>_: a run of its own on a shared network)
 #   UAVNAV_LCM_URL  LCM URL of the trainer and the workers (scripts/env.sh's default)
 #   ROLLOUT_WORKER  the worker binary (catkin_ws/devel/lib/rollout_worker/rollout_worker)
@@ -68,6 +69,7 @@ trap stop_all INT TERM
 
 "${PYTHON}" -m ppo_trainer.trainer --config "${TRAINER_CONFIG}" --out "${RUN_DIR}" --variant "${VARIANT}" \
   --steps "${STEPS}" --seed "${SEED}" --lcm-url "${UAVNAV_LCM_URL}" --prefix "${PREFIX}" --key-file "${KEY}" \
+  ${INIT_WEIGHTS:+--init-weights "${INIT_WEIGHTS}"} \
   > >(tee "${RUN_DIR}/trainer.log") 2>&1 &
 trainer=$!
 pids+=("${trainer}")

@@ -3,6 +3,7 @@ producer's status, or after a stall), the reward scale frozen during an update, 
 overwrite a run."""
 
 import numpy as np
+import torch
 import pytest
 
 from chunk_factory import make_chunk
@@ -238,3 +239,15 @@ def test_snapshots_every_n_versions_outlive_the_last_kept_files(tmp_path):
     assert kept == ["policy_000000.uavw", "policy_000003.uavw", "policy_000006.uavw", "policy_000007.uavw"]
     with pytest.raises(ValueError, match="snapshot_every"):
         make_trainer(tmp_path / "b", Clock(), snapshot_every=-1)
+
+
+def test_init_weights_start_a_fresh_run_from_a_weight_file_and_a_foreign_model_is_refused(tmp_path):
+    src = make_trainer(tmp_path / "src", Clock())
+    path = src.weight_path(0)
+    tuned = make_trainer(tmp_path / "tuned", Clock(), init_weights=path)
+    for (name, a), b in zip(src.model.state_dict().items(), tuned.model.state_dict().values()):
+        assert torch.equal(a, b), name
+    assert tuned.version == 0 and tuned.training_step == 0  # a fresh run, not a resume
+    with pytest.raises(ValueError, match="differs"):
+        Trainer(TrainerConfig(variant="lstm", out_dir=str(tmp_path / "c"), progress_bar=False, resume=False,
+                              init_weights=path), use_lcm=False, clock=Clock())

@@ -48,7 +48,7 @@ from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
 from ppo_trainer.segments import SegmentBuilder
 from ppo_trainer.threads import compute_threads, set_compute_threads
 from ppo_trainer.train_log import TrainLog, episode_summary
-from ppo_trainer.weights import encode_weight_file, write_bytes_atomic
+from ppo_trainer.weights import encode_weight_file, load_policy, write_bytes_atomic
 
 
 @dataclass
@@ -65,6 +65,9 @@ class TrainerConfig:
     # The first encoder layer's weights for the 11 non-lidar inputs (velocity, gravity, goal,
     # altitude) are drawn this many times larger than the lidar's (docs/training.md, probe R1).
     state_input_gain: float = 1.0
+    # A weight file whose network a fresh run starts from (fine-tuning; the optimiser, reward
+    # scale and step count start anew). Its model config must equal this run's. Ignored on resume.
+    init_weights: Optional[str] = None
     # PPO (paper Table 1; DESIGN 5)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
@@ -189,6 +192,8 @@ class Trainer:
             raise ValueError(f"{self.checkpoint_path} exists and resume is off: resume it or use "
                              f"another out_dir (nothing is overwritten)")
         self.resumed = cfg.resume and self._resume()
+        if not self.resumed and cfg.init_weights:
+            self._load_init_weights(cfg.init_weights)
         self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None)
         # A new session on every start: chunks signed for an earlier session are refused.
         self.session_id = int.from_bytes(os.urandom(8), "big") >> 1
@@ -219,6 +224,13 @@ class Trainer:
         self._reached_at: Optional[float] = None
         self._episodes_since: List = []
         self._export()
+
+    def _load_init_weights(self, path: str) -> None:
+        start, _ = load_policy(path)
+        if start.config != self.model.config:
+            raise ValueError(f"init_weights {path}: model config {start.config.to_dict()} differs from "
+                             f"the configured {self.model.config.to_dict()}")
+        self.model.load_state_dict(start.state_dict())
 
     # ----- checkpoint -----
     def _resume(self) -> bool:
@@ -568,6 +580,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--lcm-url", default=None,
                    help="LCM URL (default: the config's lcm_url; without --config $UAVNAV_LCM_URL if set)")
     p.add_argument("--prefix", default=None, help="LCM channel prefix")
+    p.add_argument("--init-weights", default=None, help="weight file a fresh run starts from (fine-tuning)")
     p.add_argument("--key-file", default=None)
     p.add_argument("--seed", type=int, default=None, help="torch/numpy seed (network init, minibatches)")
     p.add_argument("--max-updates", type=int, default=None)
@@ -578,7 +591,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
     for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
                         ("total_steps", args.steps), ("lcm_url", args.lcm_url), ("channel_prefix", args.prefix),
-                        ("key_file", args.key_file), ("seed", args.seed)):
+                        ("key_file", args.key_file), ("seed", args.seed), ("init_weights", args.init_weights)):
         if value is not None:
             setattr(cfg, name, value)
     if args.no_resume:

@@ -244,7 +244,8 @@ def test_snapshots_every_n_versions_outlive_the_last_kept_files(tmp_path):
 def test_init_weights_start_a_fresh_run_from_a_weight_file_and_a_foreign_model_is_refused(tmp_path):
     src = make_trainer(tmp_path / "src", Clock())
     path = src.weight_path(0)
-    tuned = make_trainer(tmp_path / "tuned", Clock(), init_weights=path)
+    # log_std_init is an init choice, not part of the file: another one does not refuse the file.
+    tuned = make_trainer(tmp_path / "tuned", Clock(), init_weights=path, log_std_init=(-1.0, -1.0, -1.0, -3.0))
     for (name, a), b in zip(src.model.state_dict().items(), tuned.model.state_dict().values()):
         assert torch.equal(a, b), name
     assert tuned.version == 0 and tuned.training_step == 0  # a fresh run, not a resume

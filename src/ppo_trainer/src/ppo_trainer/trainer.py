@@ -227,7 +227,8 @@ class Trainer:
 
     def _load_init_weights(self, path: str) -> None:
         start, _ = load_policy(path)
-        if start.config != self.model.config:
+        # log_std_init is not in a weight file (the file carries the log-std itself).
+        if dataclasses.replace(start.config, log_std_init=self.model.config.log_std_init) != self.model.config:
             raise ValueError(f"init_weights {path}: model config {start.config.to_dict()} differs from "
                              f"the configured {self.model.config.to_dict()}")
         self.model.load_state_dict(start.state_dict())

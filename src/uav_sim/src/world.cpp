@@ -12,7 +12,6 @@
 namespace uav_sim {
 namespace {
 
-constexpr double kWallThickness_m = 0.2;
 constexpr int kMaxContactsPerPair = 4;
 // Soft contact: stiffness ERP/(h*CFM) ~ 8e5 N/m at 400 Hz, damped; keeps ODE stable in a crash.
 constexpr double kContactErp = 0.2;

@@ -13,6 +13,10 @@
 
 namespace uav_sim {
 
+// The side walls: boxes this thick, just outside y = +-width_m / 2, over the corridor's length
+// and height.
+constexpr double kWallThickness_m = 0.2;
+
 // Process-wide ODE set-up (dInitODE2 once, per-thread collision data); idempotent.
 void ensureOdeInitialised();
 

@@ -9,7 +9,7 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs
-  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros)
+  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED ode)
@@ -64,7 +64,8 @@ endif()
 # (node sources are added by the node section below)
 
 # ---- uav_sim_node section (node, lockstep bench client, rostests) ---------------------------
-add_library(uav_sim_ros src/node/sim_ros.cpp src/node/param_adapter.cpp)
+add_library(uav_sim_ros src/node/sim_ros.cpp src/node/param_adapter.cpp src/node/vehicle_viz.cpp
+  src/node/marker_conversion.cpp)
 target_include_directories(uav_sim_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
 target_link_libraries(uav_sim_ros PUBLIC uav_sim_core ${catkin_LIBRARIES})
 add_dependencies(uav_sim_ros ${catkin_EXPORTED_TARGETS})
@@ -91,4 +92,6 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_setpoints.test)
   add_rostest(test/two_vehicles.test)
   add_rostest(test/lockstep_fleet.test)
+  add_rostest_gtest(rostest_viz_markers test/viz_markers.test test/rostest_viz_markers.cpp)
+  target_link_libraries(rostest_viz_markers uav_sim_ros)
 endif()

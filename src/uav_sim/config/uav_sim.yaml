@@ -10,6 +10,9 @@ auto_reset: true        # the control step after an episode's end starts the nex
 # frame_prefix: uav0    # default: the node's namespace without the leading slash
 # vehicles: [uav0, uav1] # several vehicles in this process (lockstep: one shared clock); default one
 status_period_s: 10.0   # wall-clock period of the counters log line
+viz:                    # rviz topics viz/scene (latched, per episode), viz/movers, viz/path (docs/ros_api.md)
+  enabled: true
+  max_rate_hz: 20.0     # wall-clock cap of viz/movers and viz/path (realtime: every step; lockstep: a sample)
 
 # --- simulator core (uav_sim::SimConfig) ---------------------------------------------------------
 physics_rate_hz: 400.0

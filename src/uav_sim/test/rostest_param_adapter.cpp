@@ -70,6 +70,8 @@ TEST(ParamAdapter, test_yaml_node_params_are_the_builtin_defaults) {
   EXPECT_EQ(p.seed, d.seed);
   EXPECT_EQ(p.auto_reset, d.auto_reset);
   EXPECT_EQ(p.status_period_s, d.status_period_s);
+  EXPECT_EQ(p.viz, d.viz);
+  EXPECT_EQ(p.viz_max_rate_hz, d.viz_max_rate_hz);
   EXPECT_TRUE(p.vehicles.empty());
 }
 
@@ -89,6 +91,8 @@ TEST(ParamAdapter, test_overrides_reach_nested_fields) {
   nh.setParam("seed", 42);
   nh.setParam("controller/gains/vel_xy_p", 2.5);
   nh.setParam("lidar/caster", std::string("ode_rays"));
+  nh.setParam("viz/enabled", false);
+  nh.setParam("viz/max_rate_hz", 5);
   const SimConfig c = readSimConfig(nh);
   EXPECT_DOUBLE_EQ(c.controller.gains.vel_xy_p, 2.5);
   EXPECT_EQ(c.lidar.caster, LidarCaster::kOdeRays);
@@ -98,6 +102,8 @@ TEST(ParamAdapter, test_overrides_reach_nested_fields) {
   EXPECT_EQ(p.mode, SimMode::kLockstep);
   EXPECT_EQ(p.layouts, (std::vector<int>{3, 7, 101}));
   EXPECT_EQ(p.seed, 42u);
+  EXPECT_FALSE(p.viz);
+  EXPECT_DOUBLE_EQ(p.viz_max_rate_hz, 5.0);
 }
 
 TEST(ParamAdapter, test_single_layout_integer_is_accepted) {
@@ -145,6 +151,10 @@ TEST(ParamAdapter, test_bad_values_are_refused_naming_the_parameter) {
   ros::NodeHandle fleet_nh("/bad_fleet");
   fleet_nh.setParam("vehicles", std::vector<std::string>{"uav0", "uav0"});
   expectRefused([&] { readNodeParams(fleet_nh); }, "vehicles");
+
+  ros::NodeHandle viz_nh("/bad_viz_rate");
+  viz_nh.setParam("viz/max_rate_hz", 0.0);
+  expectRefused([&] { readNodeParams(viz_nh); }, "viz/max_rate_hz");
 
   ros::NodeHandle seed_nh("/bad_seed");
   seed_nh.setParam("seed", 0);

@@ -13,7 +13,8 @@ namespace {
 
 // Parameters that are not numbers in SimConfig, read apart from forEachConfigField.
 const char* const kOtherParamNames[] = {"lidar/caster", "mode",         "layouts",        "seed",
-                                        "auto_reset",   "frame_prefix", "status_period_s", "vehicles"};
+                                        "auto_reset",   "frame_prefix", "status_period_s", "vehicles",
+                                        "viz/enabled",  "viz/max_rate_hz"};
 
 [[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name, const char* what) {
   throw std::invalid_argument("parameter " + pnh.resolveName(name) + ": " + what);
@@ -118,6 +119,15 @@ NodeParams readNodeParams(const ros::NodeHandle& pnh) {
       badParam(pnh, "status_period_s", "expected a number");
     }
     if (!(p.status_period_s > 0.0)) badParam(pnh, "status_period_s", "must be > 0");
+  }
+  if (pnh.hasParam("viz/enabled") && !pnh.getParam("viz/enabled", p.viz)) {
+    badParam(pnh, "viz/enabled", "expected a bool");
+  }
+  if (pnh.hasParam("viz/max_rate_hz")) {
+    if (!pnh.getParam("viz/max_rate_hz", p.viz_max_rate_hz)) badParam(pnh, "viz/max_rate_hz", "expected a number");
+    if (!(p.viz_max_rate_hz > 0.0) || !std::isfinite(p.viz_max_rate_hz)) {
+      badParam(pnh, "viz/max_rate_hz", "must be finite and > 0");
+    }
   }
   return p;
 }

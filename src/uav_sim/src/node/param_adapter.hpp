@@ -26,6 +26,8 @@ struct NodeParams {
   // empty: one vehicle in the node's namespace. Their frames carry the resolved namespace.
   std::vector<std::string> vehicles;
   double status_period_s = 10.0; // wall-clock period of the counters log line
+  bool viz = true;               // ~viz/enabled: the rviz topics viz/scene, viz/movers, viz/path
+  double viz_max_rate_hz = 20.0; // ~viz/max_rate_hz: wall-clock cap of viz/movers and viz/path
 };
 
 // Parameter names mirror the struct fields of config.hpp: `~physics_rate_hz`,

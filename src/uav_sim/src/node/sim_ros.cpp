@@ -1,5 +1,7 @@
 #include "sim_ros.hpp"
 
+#include "vehicle_viz.hpp"
+
 #include <rosgraph_msgs/Clock.h>
 
 #include <cmath>
@@ -76,6 +78,7 @@ struct SimRos::Vehicle {
   std::vector<geometry_msgs::TransformStamped> tf_msgs;
 
   ros::Publisher scan_pub, odom_pub, episode_pub;
+  std::unique_ptr<VehicleViz> viz;  // ~viz/enabled
   ros::Subscriber setpoint_sub, setpoint_unstamped_sub;
   ros::ServiceServer reset_srv;
 
@@ -155,6 +158,7 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
                                     uav_nav_msgs::ResetEpisode::Response& res) {
           return onResetEpisode(*vp, req, res);
         });
+    if (params_.viz) r.viz = std::make_unique<VehicleViz>(r.nh, r.odom_frame, params_.viz_max_rate_hz);
     startNextEpisode(r);
     vehicles_.push_back(std::move(v));
   }
@@ -206,6 +210,7 @@ void SimRos::startEpisode(Vehicle& v, int layout_id, uint64_t seed) {
   v.current_layout = layout_id;
   v.was_holding = false;
   ++v.counters.resets;
+  if (v.viz) v.viz->newEpisode();
 }
 
 bool SimRos::advance(Vehicle& v) {
@@ -263,12 +268,14 @@ void SimRos::fillMessages(Vehicle& v, const ros::Time& stamp) {
 }
 
 // Order matters to consumers that react to the scan: tf, odometry and the episode step first,
-// the scan last (and /clock, in lockstep, before all of them: see publishClock's callers).
+// the scan last (and /clock, in lockstep, before all of them: see publishClock's callers); the
+// rviz topics after the scan, off the answerer's path.
 void SimRos::publishMessages(Vehicle& v, bool with_episode) {
   tf_broadcaster_.sendTransform(v.tf_msgs);
   v.odom_pub.publish(v.odom_msg);
   if (with_episode) v.episode_pub.publish(v.episode_msg);
   v.scan_pub.publish(v.scan_msg);
+  if (v.viz) v.viz->publish(*v.sim, v.scan_msg.header.stamp, with_episode);
 }
 
 void SimRos::publishClock() {

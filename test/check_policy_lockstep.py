@@ -4,7 +4,7 @@ pauses (~enable false halts the loop, since the simulator waits for each answer)
 observations (episode messages) and the setpoints, and compares them with the policy's own
 counters on /diagnostics: one policy step per observation, one answer per observation stamped
 with it, one memory reset per new episode (plus one per T_max horizon), no gaps, no unsynced
-scans, no sensor timeouts."""
+scans, no sensor timeouts; and ~viz draws each answer's commanded velocity as an arrow."""
 import threading
 import time
 import unittest
@@ -16,6 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from std_srvs.srv import SetBool
 from uav_nav_msgs.msg import EpisodeStep
+from visualization_msgs.msg import Marker
 
 NS = "/uav0"
 T_MAX = 600        # the exported model's t_max (PolicyConfig default)
@@ -29,12 +30,14 @@ class PolicyLockstepTest(unittest.TestCase):
         self.lock = threading.Lock()
         self.episodes: List[EpisodeStep] = []
         self.setpoints: List[TwistStamped] = []
+        self.arrows: List[Marker] = []
         self.diag: Optional[Dict[str, str]] = None
         self.diag_count = 0
         rospy.Subscriber(NS + "/episode", EpisodeStep, self.on_episode, queue_size=10000, tcp_nodelay=True)
         rospy.Subscriber(NS + "/mavros/setpoint_velocity/cmd_vel", TwistStamped, self.on_setpoint,
                          queue_size=10000, tcp_nodelay=True)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag, queue_size=10)
+        rospy.Subscriber(NS + "/policy/viz", Marker, self.on_arrow, queue_size=10000, tcp_nodelay=True)
         rospy.wait_for_service(NS + "/policy/enable", timeout=60.0)
         self.enable = rospy.ServiceProxy(NS + "/policy/enable", SetBool)
 
@@ -45,6 +48,10 @@ class PolicyLockstepTest(unittest.TestCase):
     def on_setpoint(self, msg: TwistStamped) -> None:
         with self.lock:
             self.setpoints.append(msg)
+
+    def on_arrow(self, msg: Marker) -> None:
+        with self.lock:
+            self.arrows.append(msg)
 
     def on_diag(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -85,6 +92,7 @@ class PolicyLockstepTest(unittest.TestCase):
         with self.lock:
             self.episodes.clear()
             self.setpoints.clear()
+            self.arrows.clear()
         self.assertTrue(self.enable(True).success)
 
         def new_episodes() -> int:
@@ -96,6 +104,7 @@ class PolicyLockstepTest(unittest.TestCase):
         with self.lock:
             episodes = list(self.episodes)
             setpoints = list(self.setpoints)
+            arrows = list(self.arrows)
         delta = {k: after[k] - before[k] for k in COUNTERS}
         rospy.loginfo("lockstep window: %d observations, %d setpoints, counters %s",
                       len(episodes), len(setpoints), delta)
@@ -117,6 +126,15 @@ class PolicyLockstepTest(unittest.TestCase):
         self.assertTrue(set(answered) <= set(obs_stamps), "a setpoint answers no observation")
         # All but the last observation (in flight at the second pause) are answered.
         self.assertGreaterEqual(len(answered), len(obs_stamps) - 1)
+
+        # ~viz: an arrow per answer from the vehicle along the commanded velocity.
+        by_stamp = {m.header.stamp: m for m in setpoints}
+        drawn = [(a, by_stamp[a.header.stamp]) for a in arrows if a.header.stamp in by_stamp]
+        self.assertGreaterEqual(len(drawn), len(setpoints) // 2, "few ~viz arrows for the setpoints")
+        for arrow, sp in drawn:
+            self.assertEqual((arrow.type, arrow.header.frame_id), (Marker.ARROW, sp.header.frame_id))
+            v = sp.twist.linear
+            self.assertEqual([(p.x, p.y, p.z) for p in arrow.points], [(0.0, 0.0, 0.0), (v.x, v.y, v.z)])
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp std_msgs std_srvs geometry_msgs sensor_msgs
-  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros)
+  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 

@@ -265,7 +265,12 @@ void PolicyRos::onStreamWake() {
 
 void PolicyRos::answer(const ros::Time& stamp, const Action& setpoint, bool zero) {
   fillSetpoint(answer_msg_, base_stabilized_frame_, stamp, setpoint);
-  if (rules_.answered(zero)) setpoint_pub_.publish(answer_msg_);
+  if (!rules_.answered(zero)) return;
+  setpoint_pub_.publish(answer_msg_);
+  if (viz_pub_.getNumSubscribers() > 0) {
+    fillVelocityArrow(viz_msg_, answer_msg_);
+    viz_pub_.publish(viz_msg_);
+  }
 }
 
 void PolicyRos::onWatchdog(const ros::SteadyTimerEvent&) {
@@ -367,6 +372,7 @@ void PolicyRos::connect() {
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   setpoint_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("mavros/setpoint_velocity/cmd_vel", 10);
   diagnostics_pub_ = ros::NodeHandle().advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
+  viz_pub_ = pnh_.advertise<visualization_msgs::Marker>("viz", 10);
   // Small scan queue: a late scan is worth less than the next one.
   scan_sub_ = nh_.subscribe("scan", 2, &PolicyRos::onScan, this, hints);
   odom_sub_ = nh_.subscribe("mavros/local_position/odom", 20, &PolicyRos::onOdometry, this, hints);

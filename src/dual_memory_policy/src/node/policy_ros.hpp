@@ -38,6 +38,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <uav_nav_msgs/EpisodeStep.h>
 #include <uav_nav_msgs/ReloadWeights.h>
+#include <visualization_msgs/Marker.h>
 
 #include <atomic>
 #include <chrono>
@@ -129,6 +130,8 @@ class PolicyRos {
   std::atomic<uint64_t> active_version_{0};  // policy_version of the model flying
 
   ros::Publisher setpoint_pub_, diagnostics_pub_;
+  ros::Publisher viz_pub_;  // ~viz: the published setpoint as an arrow, only while watched
+  visualization_msgs::Marker viz_msg_;
   ros::Subscriber scan_sub_, odom_sub_, episode_sub_;
   ros::ServiceServer enable_srv_, reload_srv_;
   ros::SteadyTimer watchdog_timer_, diagnostics_timer_, collect_timer_;

@@ -71,6 +71,27 @@ void fillSetpoint(geometry_msgs::TwistStamped& msg, const std::string& frame,
   msg.twist.angular.z = setpoint[3];
 }
 
+void fillVelocityArrow(visualization_msgs::Marker& msg, const geometry_msgs::TwistStamped& setpoint) {
+  msg.header = setpoint.header;
+  msg.ns = "cmd_vel";
+  msg.id = 0;
+  msg.type = visualization_msgs::Marker::ARROW;
+  msg.action = visualization_msgs::Marker::ADD;
+  msg.pose.orientation.w = 1.0;
+  msg.scale.x = 0.05;  // shaft diameter
+  msg.scale.y = 0.12;  // head diameter
+  msg.scale.z = 0.15;  // head length
+  msg.color.r = 0.2f;
+  msg.color.g = 0.6f;
+  msg.color.b = 1.0f;
+  msg.color.a = 1.0f;
+  msg.points.resize(2);
+  msg.points[0] = geometry_msgs::Point();
+  msg.points[1].x = setpoint.twist.linear.x;
+  msg.points[1].y = setpoint.twist.linear.y;
+  msg.points[1].z = setpoint.twist.linear.z;
+}
+
 void appendValues(diagnostic_msgs::DiagnosticStatus& status, const DiagnosticFields& fields) {
   for (const DiagnosticField& f : fields.fields()) {
     diagnostic_msgs::KeyValue kv;

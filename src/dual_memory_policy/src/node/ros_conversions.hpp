@@ -14,6 +14,7 @@
 #include <ros/time.h>
 #include <sensor_msgs/LaserScan.h>
 #include <uav_nav_msgs/EpisodeStep.h>
+#include <visualization_msgs/Marker.h>
 
 #include <cstdint>
 #include <optional>
@@ -42,6 +43,8 @@ Eigen::Vector3d transformed(const geometry_msgs::Transform& t, const Eigen::Vect
 // The MAVROS velocity setpoint of DESIGN 4.3 for a setpoint in physical units.
 void fillSetpoint(geometry_msgs::TwistStamped& msg, const std::string& frame,
                   const ros::Time& stamp, const Action& setpoint);
+// ~viz: the setpoint's linear velocity as an arrow from the vehicle (its frame's origin), 1 m per m/s.
+void fillVelocityArrow(visualization_msgs::Marker& msg, const geometry_msgs::TwistStamped& setpoint);
 void appendValues(diagnostic_msgs::DiagnosticStatus& status, const DiagnosticFields& fields);
 uint8_t diagnosticLevel(HealthLevel level);
 

@@ -4,6 +4,9 @@
 
 #include <rosgraph_msgs/Clock.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <stdexcept>
 
@@ -46,6 +49,15 @@ geometry_msgs::TransformStamped identityTransform(const std::string& parent, con
   t.child_frame_id = child;
   t.transform.rotation.w = 1.0;
   return t;
+}
+
+// ", viz 12.3 us/step mean, 45.6 us max": the rviz topics' cost per published step ("" without).
+std::string vizCost(const SimCounters& c) {
+  if (c.viz_calls == 0) return "";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, ", viz %.1f us/step mean, %.1f us max", 1e-3 * static_cast<double>(c.viz_total_ns) / static_cast<double>(c.viz_calls),
+                1e-3 * static_cast<double>(c.viz_max_ns));
+  return buf;
 }
 
 std::string withoutLeadingSlash(std::string name) {
@@ -275,7 +287,13 @@ void SimRos::publishMessages(Vehicle& v, bool with_episode) {
   v.odom_pub.publish(v.odom_msg);
   if (with_episode) v.episode_pub.publish(v.episode_msg);
   v.scan_pub.publish(v.scan_msg);
-  if (v.viz) v.viz->publish(*v.sim, v.scan_msg.header.stamp, with_episode);
+  if (!v.viz) return;
+  const auto start = std::chrono::steady_clock::now();
+  v.viz->publish(*v.sim, v.scan_msg.header.stamp, with_episode);
+  const int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count();
+  ++v.counters.viz_calls;
+  v.counters.viz_total_ns += ns;
+  v.counters.viz_max_ns = std::max(v.counters.viz_max_ns, ns);
 }
 
 void SimRos::publishClock() {
@@ -442,13 +460,13 @@ void SimRos::logCounters(const char* when) const {
   for (const auto& v : vehicles_) {
     const SimCounters& c = v->counters;
     ROS_INFO("uav_sim %s %s: %llu steps, %llu episodes, %llu answered, %llu duplicates, %llu stale, "
-             "%llu republished, %llu rejected setpoints, %llu timeout holds, sim time %.2f s",
+             "%llu republished, %llu rejected setpoints, %llu timeout holds, sim time %.2f s%s",
              v->name.empty() ? "/" : v->name.c_str(), when, static_cast<unsigned long long>(c.steps),
              static_cast<unsigned long long>(c.resets), static_cast<unsigned long long>(c.answered),
              static_cast<unsigned long long>(c.duplicates), static_cast<unsigned long long>(c.stale),
              static_cast<unsigned long long>(c.republished),
              static_cast<unsigned long long>(v->sim->rejectedSetpoints()),
-             static_cast<unsigned long long>(c.holds), v->sim->time_s());
+             static_cast<unsigned long long>(c.holds), v->sim->time_s(), vizCost(c).c_str());
   }
 }
 

@@ -38,6 +38,9 @@ struct SimCounters {
   uint64_t stale = 0;              // lockstep: any other stamp but the latest scan's
   uint64_t holds = 0;              // transitions into timeout hover
   uint64_t republished = 0;        // lockstep: unanswered observations sent again
+  uint64_t viz_calls = 0;          // VehicleViz::publish calls (one per published step)
+  int64_t viz_total_ns = 0;        // their wall time (steady clock)
+  int64_t viz_max_ns = 0;
 };
 
 class SimRos {

@@ -1,6 +1,7 @@
 <!-- `make fly PILOT=scripted`: the simulator in real time and the scripted waypoint pilot, which prints each
      episode's outcome and ends the launch after `episodes` episodes (0 = fly forever).
-     roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] [mode:=realtime] -->
+     roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] [mode:=realtime]
+       [viz:=true] -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- episodes to fly before shutting down; 0 = forever -->
@@ -14,12 +15,16 @@
   <!-- pilot's forward speed in free space [m/s] -->
   <arg name="cruise_mps" default="2.0"/>
 
+  <!-- rviz (launch/rviz/uav_nav.rviz) on this vehicle -->
+  <arg name="viz" default="false"/>
+
   <include file="$(dirname)/sim.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="mode" value="$(arg mode)"/>
     <arg name="layouts" value="$(arg layouts)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output" value="log"/>
+    <arg name="viz" value="$(arg viz)"/>
   </include>
   <group ns="$(arg ns)">
     <node pkg="uav_sim" type="waypoint_pilot.py" name="waypoint_pilot" output="screen" required="true">

@@ -2,7 +2,7 @@
      episode monitor prints each episode's outcome and a summary, and ends the launch after
      `episodes` episodes (0 = fly forever). `make fly` runs it with the shipped weights.
      roslaunch launch/fly_policy.launch [weights:=/path/to/policy.uavw] [layouts:="[0,6]"] [seed:=1]
-       [episodes:=0] [ns:=uav0] -->
+       [episodes:=0] [ns:=uav0] [viz:=true] -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- weight file to fly (docs/weight_format.md); default: the shipped dual-memory policy -->
@@ -15,12 +15,16 @@
   <arg name="seed" default="1"/>
   <arg name="mode" default="deterministic"/>
 
+  <!-- rviz (launch/rviz/uav_nav.rviz) on this vehicle -->
+  <arg name="viz" default="false"/>
+
   <include file="$(dirname)/sim.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="mode" value="realtime"/>
     <arg name="layouts" value="$(arg layouts)"/>
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output" value="log"/>
+    <arg name="viz" value="$(arg viz)"/>
   </include>
   <include file="$(dirname)/policy.launch">
     <arg name="ns" value="$(arg ns)"/>

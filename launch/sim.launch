@@ -1,7 +1,7 @@
 <!-- One simulated multirotor (uav_sim_node) in namespace ns, parameters from
      src/uav_sim/config/uav_sim.yaml. Topics /<ns>/scan, /<ns>/mavros/..., frames <ns>/...;
      see docs/ros_interface.md.
-     roslaunch launch/sim.launch [ns:=uav0] [mode:=realtime|lockstep] [layout:=0] [seed:=1] -->
+     roslaunch launch/sim.launch [ns:=uav0] [mode:=realtime|lockstep] [layout:=0] [seed:=1] [viz:=true] -->
 <launch>
   <!-- vehicle namespace: topics /<ns>/..., tf frames <ns>/odom, <ns>/base_link, ... -->
   <arg name="ns" default="uav0"/>
@@ -18,6 +18,8 @@
   <!-- parameter file (defaults = config.hpp) -->
   <arg name="config" default="$(find uav_sim)/config/uav_sim.yaml"/>
   <arg name="output" default="screen"/>
+  <!-- start rviz with launch/rviz/uav_nav.rviz in the vehicle's namespace -->
+  <arg name="viz" default="false"/>
 
   <!-- In lockstep the sim owns /clock; every node of this master then runs on sim time. -->
   <param name="/use_sim_time" value="$(eval mode == 'lockstep')"/>
@@ -31,4 +33,7 @@
       <rosparam param="layouts" subst_value="true">$(arg layouts)</rosparam>
     </node>
   </group>
+  <include if="$(arg viz)" file="$(dirname)/rviz.launch">
+    <arg name="ns" value="$(arg ns)"/>
+  </include>
 </launch>

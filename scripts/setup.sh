@@ -19,6 +19,7 @@ APT_PACKAGES=(
   libgtest-dev liblcm-dev liblcm-bin libode-dev libeigen3-dev libssl-dev nlohmann-json3-dev libxtensor-dev libyaml-dev
   python3-torch python3-numpy python3-scipy python3-matplotlib python3-tqdm python3-pytest
   python3-venv libopenblas0-pthread iproute2
+  libvisualization-msgs-dev python3-visualization-msgs rviz xvfb python3-pil
 )
 
 step() { echo "[setup] $*"; }

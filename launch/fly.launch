@@ -1,7 +1,7 @@
 <!-- `make fly PILOT=scripted`: the simulator in real time and the scripted waypoint pilot, which prints each
      episode's outcome and ends the launch after `episodes` episodes (0 = fly forever).
      roslaunch launch/fly.launch [episodes:=3] [layout:=0] [seed:=1] [ns:=uav0] [mode:=realtime]
-       [viz:=true] -->
+       [viz:=true] [record:=true] [bag:=runs/bags/fly] -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- episodes to fly before shutting down; 0 = forever -->
@@ -17,6 +17,9 @@
 
   <!-- rviz (launch/rviz/uav_nav.rviz) on this vehicle -->
   <arg name="viz" default="false"/>
+  <!-- record the flight into <bag>_<date>.bag (launch/record.launch; python -m ppo_trainer.bag_report BAG) -->
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(dirname)/../runs/bags/fly"/>
 
   <include file="$(dirname)/sim.launch">
     <arg name="ns" value="$(arg ns)"/>
@@ -25,6 +28,10 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output" value="log"/>
     <arg name="viz" value="$(arg viz)"/>
+  </include>
+  <include if="$(arg record)" file="$(dirname)/record.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="prefix" value="$(arg bag)"/>
   </include>
   <group ns="$(arg ns)">
     <node pkg="uav_sim" type="waypoint_pilot.py" name="waypoint_pilot" output="screen" required="true">

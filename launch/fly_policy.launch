@@ -2,7 +2,7 @@
      episode monitor prints each episode's outcome and a summary, and ends the launch after
      `episodes` episodes (0 = fly forever). `make fly` runs it with the shipped weights.
      roslaunch launch/fly_policy.launch [weights:=/path/to/policy.uavw] [layouts:="[0,6]"] [seed:=1]
-       [episodes:=0] [ns:=uav0] [viz:=true] -->
+       [episodes:=0] [ns:=uav0] [viz:=true] [record:=true] [bag:=runs/bags/fly_policy] -->
 <launch>
   <arg name="ns" default="uav0"/>
   <!-- weight file to fly (docs/weight_format.md); default: the shipped dual-memory policy -->
@@ -17,6 +17,9 @@
 
   <!-- rviz (launch/rviz/uav_nav.rviz) on this vehicle -->
   <arg name="viz" default="false"/>
+  <!-- record the flight into <bag>_<date>.bag (launch/record.launch; python -m ppo_trainer.bag_report BAG) -->
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(dirname)/../runs/bags/fly_policy"/>
 
   <include file="$(dirname)/sim.launch">
     <arg name="ns" value="$(arg ns)"/>
@@ -25,6 +28,10 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="output" value="log"/>
     <arg name="viz" value="$(arg viz)"/>
+  </include>
+  <include if="$(arg record)" file="$(dirname)/record.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="prefix" value="$(arg bag)"/>
   </include>
   <include file="$(dirname)/policy.launch">
     <arg name="ns" value="$(arg ns)"/>

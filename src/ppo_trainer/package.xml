@@ -12,5 +12,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>uav_nav_lcm</test_depend>  <!-- lcm_interop_probe of test_lcm_interop.py -->
 </package>

@@ -13,11 +13,12 @@ test: build
 bench: build
 	bash scripts/bench.sh
 
-# `make fly`: the shipped policy in real time (PILOT=scripted: the waypoint pilot).
+# `make fly`: the shipped policy in real time (PILOT=scripted: the waypoint pilot); VIZ=1 opens
+# rviz, RECORD=1 records a bag under runs/bags/.
 EPISODES ?= 4
 PILOT ?= policy
 fly: build
-	PILOT=$(PILOT) EPISODES=$(EPISODES) WEIGHTS="$(WEIGHTS)" bash scripts/fly.sh
+	PILOT=$(PILOT) EPISODES=$(EPISODES) WEIGHTS="$(WEIGHTS)" VIZ="$(VIZ)" RECORD="$(RECORD)" bash scripts/fly.sh
 
 # Fast-path training (scripts/train.sh): trainer + WORKERS rollout workers of ENVS corridors each.
 VARIANT ?= dual

@@ -4,7 +4,9 @@
 # pilot instead (launch/fly.launch). Prints one line per finished episode and a closing summary,
 # and exits after EPISODES episodes (EPISODES=0: forever).
 # Environment: PILOT (policy | scripted), EPISODES (default 4), LAYOUTS (default "[0,6,1,7]"
-# with the policy, "[0]" scripted), SEED (default 1), WEIGHTS (default: the shipped file).
+# with the policy, "[0]" scripted), SEED (default 1), WEIGHTS (default: the shipped file),
+# VIZ=1 (rviz, launch/rviz/uav_nav.rviz), RECORD=1 (a bag under runs/bags/; report it with
+# `python -m ppo_trainer.bag_report BAG`).
 # Starts its own master on a free port; to join a running master use
 #   roslaunch launch/fly.launch episodes:=3
 set -euo pipefail
@@ -29,4 +31,6 @@ export ROS_MASTER_URI="http://127.0.0.1:${PORT}"
 echo "fly: ${PILOT} pilot, ${EPISODES} episode(s) (0 = forever), layouts ${LAYOUTS}, seed ${SEED}, master ${ROS_MASTER_URI}"
 args=(episodes:="${EPISODES}" layouts:="${LAYOUTS}" seed:="${SEED}")
 if [ "${PILOT}" = policy ]; then args+=(weights:="${WEIGHTS}"); fi
+if [ "${VIZ:-0}" = 1 ]; then args+=(viz:=true); fi
+if [ "${RECORD:-0}" = 1 ]; then args+=(record:=true); fi
 exec roslaunch -p "${PORT}" --no-summary "${ROOT}/launch/${LAUNCH}" "${args[@]}"

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -85,11 +85,11 @@ class FlownEpisode:
         return self.first_step == 0 and self.outcome is not None
 
 
-def _yaw(q) -> float:
+def _yaw(q: Any) -> float:  # geometry_msgs/Quaternion
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
-def scene_from_markers(msg) -> Scene:
+def scene_from_markers(msg: Any) -> Scene:  # visualization_msgs/MarkerArray
     """A Scene from a viz/scene MarkerArray; its stamp is the episode's step 0."""
     markers = [m for m in msg.markers if m.action == ADD]
     stamp = msg.markers[0].header.stamp.to_nsec() if msg.markers else 0
@@ -121,7 +121,7 @@ def vehicle_of(topic: str, leaf: str) -> Optional[str]:
     return topic[: -len(suffix)].strip("/")
 
 
-def assemble(messages: Iterable[Tuple[str, object]]) -> List[FlownEpisode]:
+def assemble(messages: Iterable[Tuple[str, Any]]) -> List[FlownEpisode]:
     """Episodes from (topic, message) pairs in bag order, ordered by vehicle and episode id."""
     episodes: Dict[Tuple[str, int], FlownEpisode] = {}
     step_owner: Dict[Tuple[str, int], FlownEpisode] = {}   # (vehicle, stamp) -> episode

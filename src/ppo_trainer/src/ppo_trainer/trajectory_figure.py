@@ -6,7 +6,7 @@ each episode in the colour of its outcome, its goal as a circle of the goal radi
 from __future__ import annotations
 
 import math
-from typing import Dict, List, Sequence
+from typing import Dict, List, Sequence, Tuple
 
 import matplotlib
 
@@ -43,7 +43,7 @@ def _footprint_patch(o: Footprint) -> patches.Patch:
     return patches.Rectangle(corner, o.size_x, o.size_y, angle=math.degrees(o.yaw), color=OBSTACLE_COLOR, alpha=0.8)
 
 
-def _x_extent(o: Footprint) -> tuple:
+def _x_extent(o: Footprint) -> Tuple[float, float]:
     if o.shape == "cylinder":
         return o.x - 0.5 * o.size_x, o.x + 0.5 * o.size_x
     c, s = abs(math.cos(o.yaw)), abs(math.sin(o.yaw))
@@ -103,9 +103,9 @@ def draw_layout(episodes: Sequence[FlownEpisode], path: str, title: str) -> None
     plt.close(fig)
 
 
-def group_by_layout(episodes: Sequence[FlownEpisode]) -> Dict[tuple, List[FlownEpisode]]:
+def group_by_layout(episodes: Sequence[FlownEpisode]) -> Dict[Tuple[str, int], List[FlownEpisode]]:
     """(vehicle, layout id) -> its episodes, in bag order."""
-    groups: Dict[tuple, List[FlownEpisode]] = {}
+    groups: Dict[Tuple[str, int], List[FlownEpisode]] = {}
     for e in episodes:
         groups.setdefault((e.vehicle, e.layout_id), []).append(e)
     return groups

@@ -125,7 +125,7 @@ def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():
 def test_announce_round_trip_and_quota_for_listed_and_unlisted_producers():
     a = codec.Announce(version=7, sha256=hashlib.sha256(b"w").digest(), path="/tmp/p.uavw", training_step=99,
                        default_quota=100, quotas={5: 600, 2: 300}, blob_size=1234, blob_pieces=0,
-                       curriculum_stage=2, goal_radius_m=0.6)
+                       curriculum_stage=2, goal_radius_m=0.6, mover_speed_mps=0.5)
     d = codec.decode_announce(codec.encode_announce(a))
     assert d == a
     assert d.quota_for(5) == 600 and d.quota_for(42) == 100

@@ -228,11 +228,13 @@ int main(int argc, char** argv) {
               publisher->setSession(info->session_id);
               std::fprintf(stderr,
                            "[rollout_worker %lld] policy version %d (quota %d, session %lld, curriculum stage %d, "
-                           "goal radius %s)\n",
+                           "goal radius %s, mover speed %s)\n",
                            static_cast<long long>(p.producer_id), info->version, info->quota,
                            static_cast<long long>(info->session_id), info->curriculum_stage,
                            info->goal_radius_m > 0.0 ? (std::to_string(info->goal_radius_m) + " m").c_str()
-                                                     : "configured");
+                                                     : "configured",
+                           info->mover_speed_mps >= 0.0 ? (std::to_string(info->mover_speed_mps) + " m/s").c_str()
+                                                        : "configured");
               break;
             case rollout_worker::AnnounceOutcome::kRefused:
               std::fprintf(stderr, "[rollout_worker %lld] refused version %d: %s\n",

@@ -133,8 +133,12 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
     for (auto& w : writers_) w.resetMemory();
   }
   policy_ = std::move(loaded->policy);
-  // The curriculum stage's goal radius (0: the configured one), from each env's next episode.
+  // The curriculum stage's goal radius (0: the configured one) and mover speed (negative: the
+  // configured one), from each env's next episode.
   batch_->setGoalRadius(info.goal_radius_m);
+  uav_sim::EpisodeWorldParams world = uav_sim::episodeWorldParams(params_.sim);
+  if (info.mover_speed_mps >= 0.0) world.moving_obstacle_speed_mps = info.mover_speed_mps;
+  batch_->setEpisodeWorldParams(world);
   version_ = info.version;
   loaded_matches_gate_ = true;
   ++stats_.adoptions;

@@ -119,6 +119,7 @@ class RolloutWorker {
 
   const WorkerStats& stats() const { return stats_; }
   int32_t policyVersion() const { return version_; }
+  const uav_sim::Simulator& env(int i) const { return batch_->env(i); }
 
  private:
   struct Loaded;

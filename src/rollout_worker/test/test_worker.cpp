@@ -126,6 +126,21 @@ TEST(RolloutWorker, test_without_an_announce_it_takes_no_step) {
   EXPECT_EQ(w.quotaRemaining(), 0);
 }
 
+TEST(RolloutWorker, test_curriculum_goal_radius_and_mover_speed_apply_from_the_next_episode) {
+  Recorder rec;
+  RolloutWorker w(smallParams(2), rec.sink(), 1);
+  AnnounceInfo a = announce("dual", 0, 100);
+  a.mover_speed_mps = 0.25;
+  ASSERT_EQ(w.onAnnounce(a), AnnounceOutcome::kAdopted);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_DOUBLE_EQ(w.env(i).nextEpisodeWorldParams().moving_obstacle_speed_mps, 0.25);
+    EXPECT_DOUBLE_EQ(w.env(i).config().world.moving_obstacle_speed_mps, 1.0);  // the running episode's
+  }
+  a = announce("dual", 1, 100);  // negative (the default): the configured speed again
+  ASSERT_EQ(w.onAnnounce(a), AnnounceOutcome::kAdopted);
+  EXPECT_DOUBLE_EQ(w.env(0).nextEpisodeWorldParams().moving_obstacle_speed_mps, 1.0);
+}
+
 TEST(RolloutWorker, test_file_whose_sha256_differs_from_the_announce_is_refused) {
   Recorder rec;
   RolloutWorker w(smallParams(), rec.sink(), 11);

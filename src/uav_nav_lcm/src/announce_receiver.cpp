@@ -43,6 +43,12 @@ std::optional<AnnounceInfo> AnnounceReceiver::handle(const void* data, std::size
                     std::to_string(msg.goal_radius_m) + " m is out of range (stage >= 0, radius 0 or (0, " +
                     std::to_string(kMaxGoalRadiusM) + "] m)");
   }
+  if (!std::isfinite(msg.mover_speed_mps) || msg.mover_speed_mps > kMaxMoverSpeedMps) {
+    return fail(&AnnounceCounters::decode_failures,
+                "policy_announce: curriculum mover speed " + std::to_string(msg.mover_speed_mps) +
+                    " m/s is out of range (negative for the producer's own, or [0, " +
+                    std::to_string(kMaxMoverSpeedMps) + "] m/s)");
+  }
   AnnounceInfo info;
   info.session_id = env.session_id;
   info.version = msg.version;
@@ -59,6 +65,7 @@ std::optional<AnnounceInfo> AnnounceReceiver::handle(const void* data, std::size
   info.blob_pieces = msg.blob_pieces;
   info.curriculum_stage = msg.curriculum_stage;
   info.goal_radius_m = msg.goal_radius_m;
+  info.mover_speed_mps = msg.mover_speed_mps;
   std::lock_guard<std::mutex> lock(mutex_);
   if (latest_ && latest_->session_id == info.session_id && info.version < latest_->version) {
     ++counters_.older;

@@ -38,6 +38,7 @@ void publishAnnounce(lcm::LCM& tx, int32_t version, int32_t quota) {
   m.blob_pieces = 0;
   m.curriculum_stage = 0;
   m.goal_radius_m = 0.0;
+  m.mover_speed_mps = -1.0;
   const std::vector<uint8_t> data = uav_nav_lcm::seal(kKey, channel(), 5, uav_nav_lcm::encodeMessage(m));
   tx.publish(channel(), data.data(), static_cast<unsigned int>(data.size()));
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,8 @@ const std::string kChannel = "T_POLICY";
 
 std::vector<uint8_t> announce(int32_t version, int64_t session, int32_t default_quota,
                               std::vector<int64_t> ids, std::vector<int32_t> quotas,
-                              const Key& key = kKey, int16_t stage = 0, double goal_radius_m = 0.0) {
+                              const Key& key = kKey, int16_t stage = 0, double goal_radius_m = 0.0,
+                              double mover_speed_mps = -1.0) {
   uavnav::policy_announce m;
   m.schema_version = 1;
   m.version = version;
@@ -34,6 +36,7 @@ std::vector<uint8_t> announce(int32_t version, int64_t session, int32_t default_
   m.blob_pieces = 0;
   m.curriculum_stage = stage;
   m.goal_radius_m = goal_radius_m;
+  m.mover_speed_mps = mover_speed_mps;
   std::vector<uint8_t> payload(static_cast<std::size_t>(m.getEncodedSize()));
   m.encode(payload.data(), 0, static_cast<int>(payload.size()));
   return uav_nav_lcm::seal(key, kChannel, session, payload);
@@ -93,6 +96,23 @@ TEST(AnnounceReceiver, test_curriculum_stage_is_carried_and_a_radius_out_of_rang
     EXPECT_NE(why.find("out of range"), std::string::npos) << why;
   }
   EXPECT_EQ(rx.latest()->version, 4);  // the refused announces changed nothing
+}
+
+TEST(AnnounceReceiver, test_mover_speed_is_carried_and_out_of_range_is_refused) {
+  AnnounceReceiver rx(kKey, kChannel, 1);
+  const auto own = announce(1, 1, 5, {}, {});
+  EXPECT_DOUBLE_EQ(rx.handle(own.data(), own.size())->mover_speed_mps, -1.0);
+  const auto ok = announce(4, 1, 5, {}, {}, kKey, 2, 0.0, 0.5);
+  const auto a = rx.handle(ok.data(), ok.size());
+  ASSERT_TRUE(a.has_value());
+  EXPECT_DOUBLE_EQ(a->mover_speed_mps, 0.5);
+  for (const double bad : {3.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    const auto msg = announce(5, 1, 5, {}, {}, kKey, 1, 0.0, bad);
+    std::string why;
+    EXPECT_FALSE(rx.handle(msg.data(), msg.size(), &why).has_value()) << bad;
+    EXPECT_NE(why.find("mover speed"), std::string::npos) << why;
+  }
+  EXPECT_EQ(rx.latest()->version, 4);
 }
 
 TEST(QuotaGate, test_quota_counts_per_version_and_grows_only_within_a_version) {

@@ -146,11 +146,12 @@ void StreamProducer::load(const uav_nav_lcm::AnnounceInfo& info) {
     std::unique_ptr<LoadedPolicy> next = loadAnnounced(info, &lstm_dim_);
     ROS_INFO("policy_node: announced %s verified; flying it from the next step",
              describe(*next).c_str());
-    if (info.goal_radius_m > 0.0) {
-      // The goal is judged by the simulator node, which this node cannot reconfigure.
-      ROS_WARN_ONCE("policy_node: the trainer runs a curriculum (stage %d, goal radius %.2f m); the ROS "
-                    "training path flies the simulator's own task, so train the curriculum on the fast path",
-                    info.curriculum_stage, info.goal_radius_m);
+    if (info.goal_radius_m > 0.0 || info.mover_speed_mps >= 0.0) {
+      // The goal and the movers belong to the simulator node, which this node cannot reconfigure.
+      ROS_WARN_ONCE("policy_node: the trainer runs a curriculum (stage %d, goal radius %.2f m, mover speed "
+                    "%.2f m/s; 0 and negative: the simulator's own); the ROS training path flies the "
+                    "simulator's own task, so train the curriculum on the fast path",
+                    info.curriculum_stage, info.goal_radius_m, info.mover_speed_mps);
     }
     swap_->offer(std::move(next));
     ++loads_ok_;

@@ -315,6 +315,7 @@ class Announce:
     blob_pieces: int = 0
     curriculum_stage: int = 0
     goal_radius_m: float = 0.0  # 0: the producers' own configured task
+    mover_speed_mps: float = -1.0  # negative: the producers' own configured speed
 
     def quota_for(self, producer_id: int) -> int:
         return self.quotas.get(producer_id, self.default_quota)
@@ -338,6 +339,7 @@ def encode_announce(a: Announce) -> bytes:
     m.blob_pieces = a.blob_pieces
     m.curriculum_stage = a.curriculum_stage
     m.goal_radius_m = float(a.goal_radius_m)
+    m.mover_speed_mps = float(a.mover_speed_mps)
     return m.encode()
 
 
@@ -354,7 +356,8 @@ def decode_announce(payload: bytes) -> Announce:
                     training_step=m.training_step, default_quota=m.default_quota,
                     quotas=dict(zip(m.producer_ids, m.step_quotas)),
                     blob_size=m.blob_size, blob_pieces=m.blob_pieces,
-                    curriculum_stage=m.curriculum_stage, goal_radius_m=m.goal_radius_m)
+                    curriculum_stage=m.curriculum_stage, goal_radius_m=m.goal_radius_m,
+                    mover_speed_mps=m.mover_speed_mps)
 
 
 # ----- producer status (liveness) -----

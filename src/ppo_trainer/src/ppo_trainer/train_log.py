@@ -19,7 +19,7 @@ UPDATE_COLUMNS: List[str] = [
     "collisions_per_episode", "mean_goal", "mean_collision", "mean_stability", "mean_smoothness",
     "mean_progress", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
     "explained_variance", "gate_mean", "grad_norm", "max_log_prob_diff", "max_value_diff",
-    "curriculum_stage", "goal_radius_m", "stage_success_rate", "reward_std", "learning_rate", "max_lag", "producers",
+    "curriculum_stage", "goal_radius_m", "mover_speed_mps", "stage_success_rate", "reward_std", "learning_rate", "max_lag", "producers",
     "received", "lost", "duplicates", "stale", "bad_tag", "decode_failures", "wrong_session", "overflow",
     "context_gaps", "episode_gaps", "restarts", "timeouts", "lost_by_producer", "statuses", "top_ups",
     "stall_top_ups", "short_batches", "batch_s", "check_s", "epochs_s", "export_s", "checkpoint_s",

@@ -4,7 +4,7 @@
 
 The run is cut into equal windows of training steps; per window: episodes, success rate, mean
 return and progress term, collisions per episode, the split of episode endings, and the policy
-entropy at the window's last update, and the curriculum's goal radii during the window. This is the table
+entropy at the window's last update, and the curriculum's goal radii and mover speeds during the window. This is the table
 docs/training.md quotes for each probe.
 """
 
@@ -31,14 +31,14 @@ def _mean(xs: List[float]) -> float:
     return sum(xs) / len(xs) if xs else math.nan
 
 
-def _stages(ups: List[Dict[str, str]]) -> str:
-    """The curriculum's goal radii during a window ("-" without a curriculum)."""
-    radii: List[float] = []
+def _stages(ups: List[Dict[str, str]], column: str, own: float) -> str:
+    """A curriculum column's values during a window ("-" where producers flew their own)."""
+    values: List[float] = []
     for u in ups:  # in training order, each change once
-        r = float(u.get("goal_radius_m") or 0.0)
-        if r > 0 and (not radii or radii[-1] != r):
-            radii.append(r)
-    return " -> ".join(f"{r:g}" for r in radii) or "-"
+        v = float(u.get(column) or own)  # logs older than the column: the producers' own
+        if v != own and (not values or values[-1] != v):
+            values.append(v)
+    return " -> ".join(f"{v:g}" for v in values) or "-"
 
 
 def summarise(run_dir: str, windows: int = 8) -> str:
@@ -67,10 +67,12 @@ def summarise(run_dir: str, windows: int = 8) -> str:
             f"{_mean([float(e['collisions']) for e in eps]):.2f}" if n else "-",
             " / ".join(str(ends[r]) for r in END_REASONS),
             f"{float(ups[-1]['entropy']):.2f}" if ups else "-",
-            _stages(ups),
+            _stages(ups, "goal_radius_m", 0.0),
+            _stages(ups, "mover_speed_mps", -1.0),
         ])
     head = ["steps", "episodes", "success %", "return", "progress", "collisions/ep",
-            "goal / crashed / out / time limit", "entropy", "goal radius (m)"]
+            "goal / crashed / out / time limit", "entropy", "goal radius (m)",
+            "mover speed (m/s)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     last = updates[-1]

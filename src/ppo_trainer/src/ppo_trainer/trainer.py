@@ -279,7 +279,8 @@ class Trainer:
                                  training_step=self.training_step, default_quota=self.default_quota,
                                  quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0,
                                  curriculum_stage=self.curriculum.stage,
-                                 goal_radius_m=self.curriculum.goal_radius_m)
+                                 goal_radius_m=self.curriculum.goal_radius_m,
+                                 mover_speed_mps=self.curriculum.mover_speed_mps)
         self._publish_announce()
 
     def _publish_announce(self) -> None:
@@ -452,7 +453,8 @@ class Trainer:
             self._grant_quotas()
             if self.curriculum.maybe_advance():  # the new version is announced with the new stage
                 print(f"[ppo_trainer] curriculum: stage {self.curriculum.stage}, goal radius "
-                      f"{self.curriculum.goal_radius_m} m, from update {self.update_index}", flush=True)
+                      f"{self.curriculum.goal_radius_m} m, mover speed {self.curriculum.mover_speed_mps} m/s, "
+                      f"from update {self.update_index}", flush=True)
             phase["export_s"] = time.perf_counter()
             self._export()
             phase["export_s"] = time.perf_counter() - phase["export_s"]
@@ -487,6 +489,7 @@ class Trainer:
             "sequences": st.sequences, "minibatches": st.minibatches, "update_s": update_s,
             "steps_per_s": st.steps / update_s if update_s > 0 else float("nan"),
             "curriculum_stage": self.curriculum.stage, "goal_radius_m": self.curriculum.goal_radius_m,
+            "mover_speed_mps": self.curriculum.mover_speed_mps,
             "stage_success_rate": self.curriculum.success_rate(),
             "reward_std": self.scaler.std, "learning_rate": self.updater.learning_rate, "max_lag": lag, "producers": len(k.producers),
             "received": k.total("received"), "lost": k.total("lost"), "duplicates": k.total("duplicates"),

@@ -28,9 +28,11 @@ struct AnnounceInfo {
   int16_t blob_pieces = 0;
   int16_t curriculum_stage = 0;
   double goal_radius_m = 0.0;  // 0: the producer's own task; else in (0, kMaxGoalRadiusM]
+  double mover_speed_mps = -1.0;  // < 0: the producer's own; else in [0, kMaxMoverSpeedMps]
 };
 
 constexpr double kMaxGoalRadiusM = 5.0;
+constexpr double kMaxMoverSpeedMps = 3.0;  // uav_sim::kMaxMoverSpeed_mps: faster cannot be escaped
 
 struct AnnounceCounters {
   int64_t accepted = 0;  // verified, decoded and newer than or equal to the latest

@@ -20,14 +20,15 @@ PILOT ?= policy
 fly: build
 	PILOT=$(PILOT) EPISODES=$(EPISODES) WEIGHTS="$(WEIGHTS)" VIZ="$(VIZ)" RECORD="$(RECORD)" bash scripts/fly.sh
 
-# Fast-path training (scripts/train.sh): trainer + WORKERS rollout workers of ENVS corridors each.
+# Fast-path training (scripts/train.sh): trainer + WORKERS rollout workers of ENVS corridors each;
+# SEED, RUN_DIR, TRAINER_CONFIG, INIT_WEIGHTS as scripts/train.sh describes.
 VARIANT ?= dual
 STEPS ?= 3000000
 WORKERS ?= 2
 ENVS ?= 8
 LAYOUTS ?= 0-5
 train: build
-	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) INIT_WEIGHTS="$(INIT_WEIGHTS)" bash scripts/train.sh
+	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) INIT_WEIGHTS="$(INIT_WEIGHTS)" TRAINER_CONFIG="$(TRAINER_CONFIG)" bash scripts/train.sh
 
 # Evaluation (scripts/eval.sh, docs/evaluation.md): the weight file flown deterministically on
 # fixed episodes; per-episode CSV rows and a summary with 95 % bootstrap intervals.

@@ -4,10 +4,10 @@ training layouts; they must carry the vehicle down the corridor, to the goal's n
 into the goal sphere in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in all 48 static episodes of its reported evaluation (81 % on unseen static layouts, 25 % with
-movers). On this test's episodes (seed 7, 36 episodes) it reaches the goal in all 36 (seed 3:
-36), all come within 2 m of it, and episodes end at a mean x of 28.3 m (sd 0.04; seed 3: 28.3,
-sd 0.09); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one
+in 47 of 48 static episodes of its reported evaluation (81 % on unseen static layouts, 31 % with
+movers). On this test's episodes (seed 7, 36 episodes) it reaches the goal in 35 (seed 3:
+36), as many come within 2 m of it, and episodes end at a mean x of 28.2 m (sd 0.98; seed 3:
+28.4, sd 0.15); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one
 machine repeats the numbers; the thresholds (30 goals, 32 near, 27 m) leave room for another
 CPU's rounding (a few episodes ending otherwise), while a change that breaks flying
 (observation, inference, weight loading, simulator) fails them.

@@ -33,6 +33,7 @@ add_library(uav_sim_core
   src/episode_schedule.cpp
   src/episode_metrics.cpp
   src/scene_markers.cpp
+  src/episode_world.cpp
 )
 target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${ODE_INCLUDE_DIRS})
 target_link_libraries(uav_sim_core PUBLIC ${ODE_LIBRARIES})
@@ -54,6 +55,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_episode_metrics.cpp
     test/test_episode_schedule.cpp
     test/test_scene_markers.cpp
+    test/test_episode_world.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)

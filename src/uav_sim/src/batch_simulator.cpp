@@ -95,6 +95,10 @@ const Simulator& BatchSimulator::env(int i) const { return *impl_->envs.at(stati
 void BatchSimulator::setGoalRadius(double radius_m) {
   for (auto& env : impl_->envs) env->setGoalRadius(radius_m);
 }
+void BatchSimulator::setEpisodeWorldParams(const EpisodeWorldParams& params) {
+  validateEpisodeWorldParams(params);
+  for (auto& env : impl_->envs) env->setEpisodeWorldParams(params);
+}
 
 bool BatchSimulator::wasReset(int i) const { return impl_->was_reset.at(static_cast<size_t>(i)) != 0; }
 bool BatchSimulator::idle(int i) const { return impl_->idle.at(static_cast<size_t>(i)) != 0; }

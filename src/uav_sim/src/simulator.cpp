@@ -63,8 +63,24 @@ struct Simulator::Impl {
       throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
     }
     validateEndpointOptions(c.world);
+    next_world = episodeWorldParams(c);
+    validateEpisodeWorldParams(next_world);
     dt_s = 1.0 / c.physics_rate_hz;
     configured_goal_radius_m = c.reward.goal_radius_m;
+  }
+
+  // At a reset, before its layout is looked up: setEpisodeWorldParams' values take over.
+  void applyNextWorld() {
+    WorldParams& w = config.world;
+    if (w.obstacle_density_per_m2 != next_world.obstacle_density_per_m2 ||
+        w.moving_obstacle_count != next_world.moving_obstacle_count) {
+      layouts.clear();  // generated with the old density and count
+    }
+    w.obstacle_density_per_m2 = next_world.obstacle_density_per_m2;
+    w.moving_obstacle_count = next_world.moving_obstacle_count;
+    w.moving_obstacle_speed_mps = next_world.moving_obstacle_speed_mps;  // read by World's constructor
+    config.lidar.noise_sd_m = next_world.lidar_noise_sd_m;
+    lidar.setNoiseSd(next_world.lidar_noise_sd_m);
   }
 
   const Layout& cachedLayout(int layout_id) {
@@ -257,6 +273,7 @@ struct Simulator::Impl {
   Eigen::Vector3d prev_velocity_mps = Eigen::Vector3d::Zero();
   double configured_goal_radius_m = 0.3;
   double next_goal_radius_m = 0.0;  // 0: the configured one
+  EpisodeWorldParams next_world;    // taken at the next reset
 };
 
 Simulator::Simulator(const SimConfig& config) : impl_(std::make_unique<Impl>(config)) { reset(0, 0); }
@@ -265,6 +282,7 @@ Simulator::~Simulator() = default;
 
 EpisodeStart Simulator::reset(int layout_id, uint64_t seed) {
   if (!isValidLayout(layout_id)) throw std::invalid_argument("invalid layout id " + std::to_string(layout_id));
+  impl_->applyNextWorld();
   const Layout& layout = impl_->cachedLayout(layout_id);
   std::mt19937_64 rng(mixSeed(seed) ^ mixSeed(static_cast<uint64_t>(layout_id)));
   const Endpoints e = drawEndpoints(rng, layout, impl_->config.world, impl_->config.vehicle.collision_radius_m);
@@ -272,6 +290,7 @@ EpisodeStart Simulator::reset(int layout_id, uint64_t seed) {
 }
 
 EpisodeStart Simulator::reset(const CustomEpisode& custom, uint64_t seed) {
+  impl_->applyNextWorld();
   return impl_->begin(custom.layout, custom.start_m, custom.start_yaw_rad, custom.goal_m, seed);
 }
 
@@ -306,6 +325,13 @@ void Simulator::setGoalRadius(double radius_m) {
   }
   impl_->next_goal_radius_m = radius_m;
 }
+void Simulator::setEpisodeWorldParams(const EpisodeWorldParams& params) {
+  validateEpisodeWorldParams(params);
+  impl_->next_world = params;
+}
+
+const EpisodeWorldParams& Simulator::nextEpisodeWorldParams() const { return impl_->next_world; }
+
 const Layout& Simulator::layout() const { return impl_->world->layout(); }
 Eigen::Vector4d Simulator::rotorSpeeds_radps() const { return impl_->quad->rotorSpeeds_radps(); }
 double Simulator::totalThrust_N() const { return impl_->quad->totalThrust_N(); }

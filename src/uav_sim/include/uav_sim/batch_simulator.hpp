@@ -38,6 +38,9 @@ class BatchSimulator {
   bool wasReset(int i) const;
   // Simulator::setGoalRadius on every environment: each applies it from its next episode.
   void setGoalRadius(double radius_m);
+  // Simulator::setEpisodeWorldParams on every environment, each from its next episode; validated
+  // once first, so a refused value changes no environment.
+  void setEpisodeWorldParams(const EpisodeWorldParams& params);
   // Fixed list only: env i has no episode (its last one ended and the list is used up, or it
   // never had one); its Simulator keeps its last state. Always false for endless episodes.
   bool idle(int i) const;

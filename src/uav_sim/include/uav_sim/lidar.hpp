@@ -34,6 +34,8 @@ class Lidar {
   // -inf under range_min.
   void finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, double stamp_s,
                   LidarScan& scan) const;
+  // The noise of the scans finished from now on (Simulator: from an episode's start).
+  void setNoiseSd(double noise_sd_m) { params_.noise_sd_m = noise_sd_m; }
 
  private:
   static void rayCallback(void* data, dGeomID o1, dGeomID o2);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "uav_sim/config.hpp"
+#include "uav_sim/episode_world.hpp"
 #include "uav_sim/layout.hpp"
 #include "uav_sim/types.hpp"
 
@@ -68,6 +69,13 @@ class Simulator {
   // The goal radius from the next reset() on (a training curriculum stage); 0 restores the
   // configured reward.goal_radius_m. Throws std::invalid_argument unless 0 or finite and > 0.
   void setGoalRadius(double radius_m);
+  // Obstacle density, mover count and speed, lidar noise from the next reset() on (never
+  // mid-episode); layouts are regenerated with them (same id and parameters -> same layout).
+  // Throws std::invalid_argument naming the field (episode_world.hpp), and then nothing changes.
+  void setEpisodeWorldParams(const EpisodeWorldParams& params);
+  // Those the next reset() takes: the configured ones until setEpisodeWorldParams. The current
+  // episode's are in config() (world, lidar).
+  const EpisodeWorldParams& nextEpisodeWorldParams() const;
 
   const Layout& layout() const;                     // the current episode's layout
   std::vector<Eigen::Vector2d> moverPositions_m() const;  // moving obstacle centres now

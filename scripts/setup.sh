@@ -20,6 +20,7 @@ APT_PACKAGES=(
   python3-torch python3-numpy python3-scipy python3-matplotlib python3-tqdm python3-pytest
   python3-venv libopenblas0-pthread iproute2
   libvisualization-msgs-dev python3-visualization-msgs rviz xvfb python3-pil
+  python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev
 )
 
 step() { echo "[setup] $*"; }

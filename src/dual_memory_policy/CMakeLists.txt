@@ -9,9 +9,13 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp std_msgs std_srvs geometry_msgs sensor_msgs
-  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs)
+  nav_msgs diagnostic_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs
+  dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(OpenSSL REQUIRED)
+
+# dynamic_reconfigure of policy_node: enabled, action_scale (header dual_memory_policy/PolicyNodeConfig.h).
+generate_dynamic_reconfigure_options(cfg/PolicyNode.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -159,7 +163,7 @@ add_library(dual_memory_policy_ros
   src/node/policy_ros.cpp)
 target_include_directories(dual_memory_policy_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
 target_link_libraries(dual_memory_policy_ros PUBLIC dual_memory_policy_core uav_nav_lcm ${catkin_LIBRARIES})
-add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS})
+add_dependencies(dual_memory_policy_ros ${catkin_EXPORTED_TARGETS} ${PROJECT_NAME}_gencfg)
 # ~lcm_key_file defaults to the key scripts/setup.sh makes in the repository.
 get_filename_component(DMP_REPO_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
 target_compile_definitions(dual_memory_policy_ros PUBLIC
@@ -197,5 +201,6 @@ if(CATKIN_ENABLE_TESTING)
     ../../test/check_policy_safety.py
     ../../test/check_policy_reload.py
     ../../test/check_policy_lockstep.py
+    ../../test/check_policy_reconfigure.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

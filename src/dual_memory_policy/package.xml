@@ -19,6 +19,7 @@
   <depend>uav_nav_lcm</depend>
   <depend>uav_nav_ros</depend>
   <depend>visualization_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
   <build_depend>eigen</build_depend>
   <build_depend>libssl-dev</build_depend>
   <test_depend>rostest</test_depend>

@@ -9,10 +9,13 @@ endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS roscpp rosgraph_msgs std_msgs geometry_msgs sensor_msgs
-  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs)
+  nav_msgs tf2 tf2_ros uav_nav_msgs uav_nav_lcm uav_nav_ros visualization_msgs dynamic_reconfigure)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED ode)
+
+# dynamic_reconfigure of the node: ~world and ~lidar (headers uav_sim/Sim{World,Lidar}Config.h).
+generate_dynamic_reconfigure_options(cfg/SimWorld.cfg cfg/SimLidar.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -67,7 +70,8 @@ endif()
 
 # ---- uav_sim_node section (node, lockstep bench client, rostests) ---------------------------
 add_library(uav_sim_ros src/node/sim_ros.cpp src/node/param_adapter.cpp src/node/vehicle_viz.cpp
-  src/node/marker_conversion.cpp)
+  src/node/marker_conversion.cpp src/node/sim_reconfigure.cpp)
+add_dependencies(uav_sim_ros ${PROJECT_NAME}_gencfg)
 target_include_directories(uav_sim_ros PUBLIC src/node ${catkin_INCLUDE_DIRS})
 target_link_libraries(uav_sim_ros PUBLIC uav_sim_core ${catkin_LIBRARIES})
 add_dependencies(uav_sim_ros ${catkin_EXPORTED_TARGETS})
@@ -94,6 +98,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_setpoints.test)
   add_rostest(test/two_vehicles.test)
   add_rostest(test/lockstep_fleet.test)
+  add_rostest(test/reconfigure.test)
   add_rostest_gtest(rostest_viz_markers test/viz_markers.test test/rostest_viz_markers.cpp)
   target_link_libraries(rostest_viz_markers uav_sim_ros)
 endif()

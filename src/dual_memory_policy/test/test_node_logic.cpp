@@ -253,6 +253,31 @@ TEST(AllFinite, test_nan_or_inf_component_is_detected) {
   EXPECT_FALSE(allFinite(Action{0.f, 0.f, 0.f, -std::numeric_limits<float>::infinity()}));
 }
 
+TEST(ActionScale, test_scales_in_zero_exclusive_to_one_are_usable) {
+  EXPECT_EQ(actionScaleError(1.0, false), "");
+  EXPECT_EQ(actionScaleError(0.25, false), "");
+  EXPECT_EQ(actionScaleError(1e-3, false), "");
+  EXPECT_EQ(actionScaleError(1.0, true), "");
+}
+
+TEST(ActionScale, test_zero_negative_above_one_and_nan_are_refused_with_the_value) {
+  for (const double bad : {0.0, -0.5, 1.01, kNaN, std::numeric_limits<double>::infinity()}) {
+    const std::string error = actionScaleError(bad, false);
+    EXPECT_NE(error.find("action_scale must be in (0, 1]"), std::string::npos) << bad << ": " << error;
+  }
+  EXPECT_EQ(actionScaleError(0.0, false), "action_scale must be in (0, 1], got 0");
+}
+
+TEST(ActionScale, test_streaming_refuses_anything_but_one) {
+  EXPECT_NE(actionScaleError(0.5, true).find("~stream"), std::string::npos);
+}
+
+TEST(ActionScale, test_every_component_is_scaled) {
+  const Action sp = scaledSetpoint(Action{3.f, -1.f, 0.5f, -0.8f}, 0.5);
+  EXPECT_EQ(sp, (Action{1.5f, -0.5f, 0.25f, -0.4f}));
+  EXPECT_EQ(scaledSetpoint(Action{3.f, -1.f, 0.5f, -0.8f}, 1.0), (Action{3.f, -1.f, 0.5f, -0.8f}));
+}
+
 }  // namespace
 }  // namespace node
 }  // namespace dual_memory_policy

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <sstream>
 
 namespace dual_memory_policy {
 namespace node {
@@ -114,6 +115,24 @@ uint64_t samplerSeed(uint64_t seed) {
 
 bool allFinite(const Action& a) noexcept {
   return std::all_of(a.begin(), a.end(), [](float x) { return std::isfinite(x); });
+}
+
+std::string actionScaleError(double scale, bool stream) {
+  if (!(scale > 0.0 && scale <= 1.0)) {  // NaN fails too
+    std::ostringstream s;
+    s << "action_scale must be in (0, 1], got " << scale;
+    return s.str();
+  }
+  if (stream && scale != 1.0) {
+    return "action_scale must be 1 with ~stream: the trainer would learn from actions never flown";
+  }
+  return "";
+}
+
+Action scaledSetpoint(const Action& setpoint, double scale) noexcept {
+  Action out;
+  for (size_t i = 0; i < out.size(); ++i) out[i] = static_cast<float>(setpoint[i] * scale);
+  return out;
 }
 
 bool stepAndRecord(Policy& policy, GaussianSampler* sampler, StepRecord& rec) {

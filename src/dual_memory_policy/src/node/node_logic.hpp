@@ -128,6 +128,14 @@ uint64_t samplerSeed(uint64_t seed);
 // True if every component is finite.
 bool allFinite(const Action& a) noexcept;
 
+// Why an action scale (~action_scale, dynamic_reconfigure) is refused, or "" if it is usable: it
+// must be finite and in (0, 1], and exactly 1 with ~stream (the trainer would learn from
+// actions that were not flown).
+std::string actionScaleError(double scale, bool stream);
+
+// The setpoint published for the policy's: every component (vx, vy, vz, yaw rate) x scale.
+Action scaledSetpoint(const Action& setpoint, double scale) noexcept;
+
 // Steps the policy on rec.obs and records the step: the LSTM state before it, mean, log-std,
 // value, gate mean, u (sampled if `sampler`, else the mean) and log N(u; mean, sigma). Returns
 // whether u, log-std and value are all finite. Stamp, version, episode and memory fields are

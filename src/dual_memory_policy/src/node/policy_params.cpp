@@ -1,5 +1,7 @@
 #include "policy_params.hpp"
 
+#include "node_logic.hpp"
+
 #include "uav_nav_ros/unknown_params.hpp"
 
 #include <cctype>
@@ -12,7 +14,7 @@ namespace dual_memory_policy {
 namespace node {
 namespace {
 
-const char* const kParamNames[] = {"weights", "mode", "enabled", "goal", "sensor_timeout_s",
+const char* const kParamNames[] = {"weights", "mode", "enabled", "action_scale", "goal", "sensor_timeout_s",
                                    "frame_prefix", "seed", "diagnostics_period_s",
                                    "latency_window", "overrun_threshold_s", "stream", "lcm_url",
                                    "lcm_channel_prefix", "lcm_key_file", "producer_id"};
@@ -104,6 +106,9 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
   if (p.stream && p.mode != PolicyMode::kExplore) {
     badParam(pnh, "stream", "needs mode 'explore': chunks of mean actions must never reach a trainer");
   }
+  readOptional(pnh, "action_scale", p.action_scale, "a number");
+  const std::string scale_error = actionScaleError(p.action_scale, p.stream);
+  if (!scale_error.empty()) badParam(pnh, "action_scale", scale_error);
   readOptional(pnh, "lcm_url", p.lcm_url, "a string");
   readOptional(pnh, "lcm_channel_prefix", p.lcm_channel_prefix, "a string");
   for (char ch : p.lcm_channel_prefix) {

@@ -24,6 +24,7 @@ struct PolicyNodeParams {
   std::string weights;                        // ~weights: required unless ~stream
   PolicyMode mode = PolicyMode::kDeterministic;
   bool enabled = false;                       // publish only after ~enable (real vehicles)
+  double action_scale = 1.0;                  // (0, 1]: published setpoint = the policy's x this
   std::optional<Eigen::Vector3d> goal_map_m;  // ~goal [x, y, z] in map: used without `episode`
   double sensor_timeout_s = 0.25;             // ROS time without scan or odom -> zero setpoint
   std::string frame_prefix;                   // empty: the namespace without the leading slash
@@ -41,7 +42,8 @@ struct PolicyNodeParams {
 };
 
 // Throws std::invalid_argument naming the parameter if one is missing (weights, unless
-// streaming), has the wrong type or is out of range, or if stream is set without explore mode.
+// streaming), has the wrong type or is out of range, or if stream is set without explore mode
+// (or with an action_scale other than 1).
 PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh);
 
 // ~frame_prefix, or if unset nh's namespace without its leading slashes.

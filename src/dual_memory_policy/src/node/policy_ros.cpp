@@ -32,6 +32,7 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
       sync_(params_.stream),
       sensors_(params_.sensor_timeout_s),
       rules_(swap_.current()->policy.config().t_max, params_.stream, params_.enabled),
+      action_scale_(params_.action_scale),
       latency_(static_cast<size_t>(params_.latency_window), params_.overrun_threshold_s),
       reload_spinner_(1, &reload_queue_) {
   for (const std::string& name : unknownPolicyNodeParams(pnh_)) {
@@ -52,9 +53,9 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   }
   reload_spinner_.start();
 
-  ROS_INFO("policy_node: %s from %s, mode %s, %s, frames %s -> %s, sensor timeout %.2f s, goal %s",
+  ROS_INFO("policy_node: %s from %s, mode %s, %s, action scale %g, frames %s -> %s, sensor timeout %.2f s, goal %s",
            describe(model).c_str(), model.path.c_str(), modeName(params_.mode),
-           rules_.enabled() ? "enabled" : "disabled until ~enable", odom_frame_.c_str(),
+           rules_.enabled() ? "enabled" : "disabled until ~enable", action_scale_, odom_frame_.c_str(),
            base_stabilized_frame_.c_str(), params_.sensor_timeout_s,
            params_.goal_map_m ? "from ~goal (used without an episode topic)" : "from the episode topic");
 }
@@ -108,11 +109,38 @@ void PolicyRos::onEpisode(const uav_nav_msgs::EpisodeStep::ConstPtr& msg) {
 }
 
 bool PolicyRos::onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
-  if (rules_.setEnabled(req.data, sensors_.silent())) setpoint_pub_.publish(answer_msg_);
   res.success = true;
-  res.message = rules_.enabled() ? "enabled: publishing setpoints" : "disabled: publishing nothing";
-  ROS_INFO("policy_node: %s", res.message.c_str());
+  res.message = setEnabled(req.data);
+  reconfigure_->updateConfig(currentConfig());  // reconfigure clients see the new state
   return true;
+}
+
+std::string PolicyRos::setEnabled(bool enabled) {
+  if (rules_.setEnabled(enabled, sensors_.silent())) setpoint_pub_.publish(answer_msg_);
+  std::string message = rules_.enabled() ? "enabled: publishing setpoints" : "disabled: publishing nothing";
+  ROS_INFO("policy_node: %s", message.c_str());
+  return message;
+}
+
+void PolicyRos::onReconfigure(PolicyNodeConfig& config, uint32_t) {
+  const std::string error = actionScaleError(config.action_scale, params_.stream);
+  if (!error.empty()) {
+    ROS_WARN("policy_node: reconfigure refused: %s; nothing changed", error.c_str());
+    config = currentConfig();
+    return;
+  }
+  if (config.action_scale != action_scale_) {
+    action_scale_ = config.action_scale;
+    ROS_INFO("policy_node: action scale %g: setpoints are the policy's x %g", action_scale_, action_scale_);
+  }
+  if (config.enabled != rules_.enabled()) setEnabled(config.enabled);
+}
+
+PolicyNodeConfig PolicyRos::currentConfig() const {
+  PolicyNodeConfig c = PolicyNodeConfig::__getDefault__();
+  c.enabled = rules_.enabled();
+  c.action_scale = action_scale_;
+  return c;
 }
 
 void PolicyRos::answerPending() {
@@ -203,7 +231,8 @@ void PolicyRos::stepPolicy(const sensor_msgs::LaserScan& scan,
              "policy; the memory runs on across the gap (%llu gaps so far)",
              episode->episode_id, episode->step, static_cast<unsigned long long>(rules_.gaps()));
   }
-  answer(scan.header.stamp, actionToSetpoint(record_.u, config.action_limits), false);
+  answer(scan.header.stamp, scaledSetpoint(actionToSetpoint(record_.u, config.action_limits), action_scale_),
+         false);
   if (record_latency_) {
     const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - pending_received_;
     latency_.add(dt.count());
@@ -378,6 +407,9 @@ void PolicyRos::connect() {
   odom_sub_ = nh_.subscribe("mavros/local_position/odom", 20, &PolicyRos::onOdometry, this, hints);
   episode_sub_ = nh_.subscribe("episode", 10, &PolicyRos::onEpisode, this, hints);
   enable_srv_ = pnh_.advertiseService("enable", &PolicyRos::onEnable, this);
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<PolicyNodeConfig>>(reconfigure_mutex_, pnh_);
+  reconfigure_->updateConfig(currentConfig());  // the validated parameters, not the server's clamped copy
+  reconfigure_->setCallback([this](PolicyNodeConfig& c, uint32_t level) { onReconfigure(c, level); });
   // Silence is measured in ROS time, but the check runs on the wall clock: on sim time a
   // ROS-time timer would fire once per lockstep step (thousands per second) for nothing, and a
   // paused simulator stops ROS time, so no false silence arises either way.

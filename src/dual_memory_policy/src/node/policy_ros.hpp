@@ -28,6 +28,9 @@
 #include "dual_memory_policy/policy_swap.hpp"
 #include "dual_memory_policy/sampler.hpp"
 
+#include <boost/thread/recursive_mutex.hpp>
+#include <dual_memory_policy/PolicyNodeConfig.h>
+#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/TwistStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/callback_queue.h>
@@ -72,6 +75,12 @@ class PolicyRos {
   void onOdometry(const nav_msgs::Odometry::ConstPtr& msg);
   void onEpisode(const uav_nav_msgs::EpisodeStep::ConstPtr& msg);
   bool onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
+  // dynamic_reconfigure (enabled, action_scale): a refused request is answered with the current
+  // configuration and a warning, and nothing changes.
+  void onReconfigure(PolicyNodeConfig& config, uint32_t level);
+  // ~enable and reconfigure: returns the log line.
+  std::string setEnabled(bool enabled);
+  PolicyNodeConfig currentConfig() const;
   void onWatchdog(const ros::SteadyTimerEvent& event);
   void onDiagnostics(const ros::SteadyTimerEvent& event);
 
@@ -120,6 +129,7 @@ class PolicyRos {
   geometry_msgs::TwistStamped answer_msg_, watchdog_msg_;
   StepRecord record_;
   bool record_latency_ = true;  // not for withheld answers: they waited for the trainer
+  double action_scale_;         // ~action_scale, reconfigurable
   LatencyWindow latency_;
   PolicyCounters counters_;
   WallThrottle silence_throttle_{2.0}, scan_throttle_{2.0}, odom_throttle_{2.0},
@@ -135,6 +145,10 @@ class PolicyRos {
   ros::Subscriber scan_sub_, odom_sub_, episode_sub_;
   ros::ServiceServer enable_srv_, reload_srv_;
   ros::SteadyTimer watchdog_timer_, diagnostics_timer_, collect_timer_;
+
+  // On the global queue (the control thread); created last, as its first callback uses the rest.
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<PolicyNodeConfig>> reconfigure_;
 
   ros::CallbackQueue reload_queue_;
   ros::AsyncSpinner reload_spinner_;

@@ -194,6 +194,10 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
                                        &SimRos::onRealtimeTick, this);
   }
   status_timer_ = nh.createWallTimer(ros::WallDuration(params_.status_period_s), &SimRos::onStatus, this);
+  reconfigure_ = std::make_unique<SimReconfigure>(pnh, episodeWorldParams(config_), [this](const EpisodeWorldParams& p) {
+    validateEpisodeWorldParams(p);  // every vehicle takes it, or none
+    for (auto& v : vehicles_) v->sim->setEpisodeWorldParams(p);
+  });
   for (const auto& v : vehicles_) {
     ROS_INFO("uav_sim: %s mode, %.0f Hz physics, %.0f Hz control, topics %s/..., frames map -> %s -> "
              "{%s -> %s, %s}, layout %d, seed %llu",

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "param_adapter.hpp"
+#include "sim_reconfigure.hpp"
 #include "uav_sim/episode_schedule.hpp"
 #include "uav_sim/simulator.hpp"
 
@@ -91,6 +92,7 @@ class SimRos {
   ros::WallTimer republish_timer_, status_timer_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
+  std::unique_ptr<SimReconfigure> reconfigure_;  // ~world, ~lidar
 };
 
 }  // namespace uav_sim

@@ -37,6 +37,7 @@ add_library(uav_sim_core
   src/episode_metrics.cpp
   src/scene_markers.cpp
   src/episode_world.cpp
+  src/ray_lidar.cpp
 )
 target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${ODE_INCLUDE_DIRS})
 target_link_libraries(uav_sim_core PUBLIC ${ODE_LIBRARIES})
@@ -59,6 +60,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_episode_schedule.cpp
     test/test_scene_markers.cpp
     test/test_episode_world.cpp
+    test/test_ray_lidar.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)

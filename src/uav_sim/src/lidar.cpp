@@ -82,21 +82,13 @@ double rayCylinder(const LocalPrimitive& p, const Eigen::Vector3d& d, double t_m
 
 }  // namespace
 
-Lidar::Lidar(const LidarParams& params) : params_(params) {
-  ensureOdeInitialised();
+Lidar::Lidar(const LidarParams& params) : params_(params), rays_(BeamLayout{}, params.range_max_m) {
   for (int i = 0; i < kNumBeams; ++i) {
     const double a = -M_PI + i * (2.0 * M_PI / kNumBeams);
     cos_[i] = std::cos(a);
     sin_[i] = std::sin(a);
   }
-  ray_space_ = dSimpleSpaceCreate(nullptr);
-  for (int i = 0; i < kNumBeams; ++i) {
-    rays_[i] = dCreateRay(ray_space_, params_.range_max_m);
-    dGeomSetData(rays_[i], reinterpret_cast<void*>(static_cast<intptr_t>(i)));
-  }
 }
-
-Lidar::~Lidar() { dSpaceDestroy(ray_space_); }
 
 void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, const Eigen::Matrix3d& rotation,
                          BeamRanges& out) const {
@@ -228,28 +220,17 @@ void Lidar::castAnalytic(dSpaceID world_space, const Eigen::Vector3d& origin_m, 
   for (int i = 0; i < kNumBeams; ++i) out[i] = hit[i] ? best[i] : kInf;
 }
 
-void Lidar::rayCallback(void* data, dGeomID o1, dGeomID o2) {
-  Lidar* self = static_cast<Lidar*>(data);
-  dGeomID ray = o1, other = o2;
-  if (dGeomGetClass(ray) != dRayClass) std::swap(ray, other);
-  dContactGeom contact;
-  if (dCollide(ray, other, 1, &contact, sizeof(dContactGeom)) > 0) {
-    const int i = static_cast<int>(reinterpret_cast<intptr_t>(dGeomGetData(ray)));
-    (*self->ode_out_)[i] = std::min((*self->ode_out_)[i], static_cast<double>(contact.depth));
-  }
-}
-
 void Lidar::castOdeRays(dSpaceID world_space, const Eigen::Vector3d& origin_m, const Eigen::Matrix3d& rotation,
                         BeamRanges& out) {
-  for (int i = 0; i < kNumBeams; ++i) {
-    const Eigen::Vector3d d = cos_[i] * rotation.col(0) + sin_[i] * rotation.col(1);
-    dGeomRaySet(rays_[i], origin_m.x(), origin_m.y(), origin_m.z(), d.x(), d.y(), d.z());
-    out[i] = kInf;
-  }
-  ode_out_ = &out;
-  dSpaceCollide2(reinterpret_cast<dGeomID>(ray_space_), reinterpret_cast<dGeomID>(world_space), this,
-                 &Lidar::rayCallback);
-  ode_out_ = nullptr;
+  rays_.cast(world_space, origin_m, rotation, ray_ranges_);
+  std::copy(ray_ranges_.begin(), ray_ranges_.end(), out.begin());
+}
+
+float finishRange(double true_range_m, double noise_m, const LidarParams& params) {
+  const double r = true_range_m + noise_m;
+  if (!std::isfinite(true_range_m) || r > params.range_max_m) return std::numeric_limits<float>::infinity();
+  if (r < params.range_min_m) return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(r);
 }
 
 void Lidar::finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, double stamp_s, LidarScan& scan) const {
@@ -259,14 +240,7 @@ void Lidar::finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, doub
   scan.stamp_s = stamp_s;
   for (int i = 0; i < kNumBeams; ++i) {
     const double noise = params_.noise_sd_m * gauss(rng);  // drawn for every beam
-    const double r = true_ranges[i] + noise;
-    if (!std::isfinite(true_ranges[i]) || r > params_.range_max_m) {
-      scan.ranges_m[i] = std::numeric_limits<float>::infinity();
-    } else if (r < params_.range_min_m) {
-      scan.ranges_m[i] = -std::numeric_limits<float>::infinity();
-    } else {
-      scan.ranges_m[i] = static_cast<float>(r);
-    }
+    scan.ranges_m[i] = finishRange(true_ranges[i], noise, params_);
   }
 }
 

@@ -100,6 +100,7 @@ struct Simulator::Impl {
     const uint64_t mover_seed = rng();
     noise_rng.seed(rng());
     ode_seed = static_cast<unsigned long>(rng() & 0xFFFFFFFFULL);
+    other_noise_rng.seed(rng());
     quad.reset();
     world.reset();
     world = std::make_unique<World>(config.world, layout, mover_seed);
@@ -255,6 +256,8 @@ struct Simulator::Impl {
   Controller controller;
   Lidar lidar;
   std::mt19937_64 noise_rng;
+  std::mt19937_64 other_noise_rng;   // castScan's
+  std::vector<double> other_ranges;  // castScan's true ranges
   unsigned long ode_seed = 0;
   BeamRanges true_ranges{};
   LidarScan scan;
@@ -310,6 +313,17 @@ bool Simulator::setSetpoint(const Setpoint& sp) {
 
 const StepInfo& Simulator::step() { return impl_->step(); }
 const LidarScan& Simulator::scan() const { return impl_->scan; }
+
+void Simulator::castScan(RayLidar& lidar, std::vector<float>& ranges_m) {
+  ensureOdeInitialised();
+  lidar.cast(impl_->world->space(), impl_->quad->position_m(), impl_->quad->rotation(), impl_->other_ranges);
+  const LidarParams& params = impl_->config.lidar;
+  const Ziggurat& gauss = Ziggurat::instance();
+  ranges_m.resize(impl_->other_ranges.size());
+  for (size_t i = 0; i < ranges_m.size(); ++i) {
+    ranges_m[i] = finishRange(impl_->other_ranges[i], params.noise_sd_m * gauss(impl_->other_noise_rng), params);
+  }
+}
 VehicleState Simulator::state() const { return impl_->quad->state(); }
 const StepInfo& Simulator::lastStep() const { return impl_->last; }
 const EpisodeStart& Simulator::episode() const { return impl_->episode; }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "uav_sim/config.hpp"
+#include "uav_sim/ray_lidar.hpp"
 #include "uav_sim/types.hpp"
 
 #include <Eigen/Core>
@@ -18,10 +19,13 @@ namespace uav_sim {
 
 using BeamRanges = std::array<double, kNumBeams>;  // noise-free, +inf where nothing is hit
 
+// One beam's published range: true_range + noise, +inf beyond range_max or no hit (REP-117),
+// -inf under range_min.
+float finishRange(double true_range_m, double noise_m, const LidarParams& params);
+
 class Lidar {
  public:
   explicit Lidar(const LidarParams& params);
-  ~Lidar();
   Lidar(const Lidar&) = delete;
   Lidar& operator=(const Lidar&) = delete;
 
@@ -30,22 +34,18 @@ class Lidar {
                     const Eigen::Matrix3d& rotation, BeamRanges& out) const;
   void castOdeRays(dSpaceID world_space, const Eigen::Vector3d& origin_m,
                    const Eigen::Matrix3d& rotation, BeamRanges& out);
-  // Adds N(0, noise_sd) to every hit, then applies REP-117: +inf beyond range_max or no hit,
-  // -inf under range_min.
+  // Adds N(0, noise_sd) to every hit, then applies REP-117 (finishRange).
   void finishScan(const BeamRanges& true_ranges, std::mt19937_64& rng, double stamp_s,
                   LidarScan& scan) const;
   // The noise of the scans finished from now on (Simulator: from an episode's start).
   void setNoiseSd(double noise_sd_m) { params_.noise_sd_m = noise_sd_m; }
 
  private:
-  static void rayCallback(void* data, dGeomID o1, dGeomID o2);
-
   LidarParams params_;
   std::array<double, kNumBeams> cos_{};
   std::array<double, kNumBeams> sin_{};
-  dSpaceID ray_space_ = nullptr;
-  std::array<dGeomID, kNumBeams> rays_{};
-  BeamRanges* ode_out_ = nullptr;  // scratch for rayCallback
+  RayLidar rays_;                   // the same 360 beams as ODE rays
+  std::vector<double> ray_ranges_;  // scratch of castOdeRays
 };
 
 }  // namespace uav_sim

@@ -6,6 +6,7 @@
 #include "uav_sim/config.hpp"
 #include "uav_sim/episode_world.hpp"
 #include "uav_sim/layout.hpp"
+#include "uav_sim/ray_lidar.hpp"
 #include "uav_sim/types.hpp"
 
 #include <Eigen/Core>
@@ -59,6 +60,11 @@ class Simulator {
   const StepInfo& step();
 
   const LidarScan& scan() const;       // the scan of the current observation
+  // The scan another lidar (ray_lidar.hpp: any beam layout, e.g. a real vehicle's) takes at the
+  // vehicle's current pose, with this simulator's range limits and noise (config().lidar) drawn
+  // from a stream of its own (seeded per episode; scan() and the episode are the same with or
+  // without it): one range per beam of lidar.layout(), REP-117 like scan().
+  void castScan(RayLidar& lidar, std::vector<float>& ranges_m);
   VehicleState state() const;
   const StepInfo& lastStep() const;    // step 0 info right after reset
   const EpisodeStart& episode() const;

@@ -173,6 +173,7 @@ add_executable(policy_node src/node/policy_node.cpp)
 target_link_libraries(policy_node dual_memory_policy_ros)
 install(TARGETS policy_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS scripts/static_tf.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   # The node's decisions have no ROS headers; this gtest needs no master. (uav_nav_lcm: the
@@ -202,5 +203,6 @@ if(CATKIN_ENABLE_TESTING)
     ../../test/check_policy_reload.py
     ../../test/check_policy_lockstep.py
     ../../test/check_policy_reconfigure.py
+    ../../test/check_vehicle.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

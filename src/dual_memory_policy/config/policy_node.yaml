@@ -4,8 +4,9 @@
 # weights: /path/to/policy.uavw  # required: weight file (docs/weight_format.md); refused -> exit
 mode: deterministic       # deterministic: mean action; explore: sampled u (training producers)
 enabled: false            # publish nothing until ~enable (std_srvs/SetBool); sim launch files set true
+zero_when_disabled: false # true (launch/vehicle.launch): while disabled, zero-velocity setpoints (PX4 needs > 2 Hz for OFFBOARD)
 action_scale: 1.0         # (0, 1]: published setpoint = the policy's x this (a safety knob; 1 with stream)
-# goal: [28.5, 0.0, 1.5]  # goal in map [m], used when no `episode` topic is published (real vehicle)
+# goal: [28.5, 0.0, 1.5]  # goal in map [m], used when no `episode` topic is published (real vehicle); a `goal` message replaces it
 sensor_timeout_s: 0.25    # scan or odometry silent this long (ROS time) -> zero-velocity setpoints at 20 Hz
 # frame_prefix: uav0      # default: the node's namespace without the leading slash
 seed: 0                   # explore sampler seed; 0 draws one from the OS

@@ -253,6 +253,17 @@ TEST(AllFinite, test_nan_or_inf_component_is_detected) {
   EXPECT_FALSE(allFinite(Action{0.f, 0.f, 0.f, -std::numeric_limits<float>::infinity()}));
 }
 
+TEST(GoalMessage, test_a_finite_position_in_a_named_frame_is_usable) {
+  EXPECT_EQ(goalError("map", 28.5, 0.0, 1.5), "");
+  EXPECT_EQ(goalError("uav0/odom", -1.0, 2.0, 0.0), "");
+}
+
+TEST(GoalMessage, test_no_frame_or_a_non_finite_position_is_refused) {
+  EXPECT_NE(goalError("", 1.0, 0.0, 1.0).find("frame_id"), std::string::npos);
+  EXPECT_EQ(goalError("map", kNaN, 0.0, 1.0), "non-finite position");
+  EXPECT_EQ(goalError("map", 1.0, std::numeric_limits<double>::infinity(), 1.0), "non-finite position");
+}
+
 TEST(ActionScale, test_scales_in_zero_exclusive_to_one_are_usable) {
   EXPECT_EQ(actionScaleError(1.0, false), "");
   EXPECT_EQ(actionScaleError(0.25, false), "");

@@ -117,6 +117,12 @@ bool allFinite(const Action& a) noexcept {
   return std::all_of(a.begin(), a.end(), [](float x) { return std::isfinite(x); });
 }
 
+std::string goalError(const std::string& frame_id, double x, double y, double z) {
+  if (frame_id.empty()) return "no header.frame_id (the frame the goal is given in)";
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return "non-finite position";
+  return "";
+}
+
 std::string actionScaleError(double scale, bool stream) {
   if (!(scale > 0.0 && scale <= 1.0)) {  // NaN fails too
     std::ostringstream s;

@@ -128,6 +128,10 @@ uint64_t samplerSeed(uint64_t seed);
 // True if every component is finite.
 bool allFinite(const Action& a) noexcept;
 
+// Why a `goal` message (geometry_msgs/PoseStamped) is ignored (no frame_id, a non-finite
+// position), or "" if it is usable.
+std::string goalError(const std::string& frame_id, double x, double y, double z);
+
 // Why an action scale (~action_scale, dynamic_reconfigure) is refused, or "" if it is usable: it
 // must be finite and in (0, 1], and exactly 1 with ~stream (the trainer would learn from
 // actions that were not flown).

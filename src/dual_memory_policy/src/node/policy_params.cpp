@@ -14,7 +14,7 @@ namespace dual_memory_policy {
 namespace node {
 namespace {
 
-const char* const kParamNames[] = {"weights", "mode", "enabled", "action_scale", "goal", "sensor_timeout_s",
+const char* const kParamNames[] = {"weights", "mode", "enabled", "action_scale", "zero_when_disabled", "goal", "sensor_timeout_s",
                                    "frame_prefix", "seed", "diagnostics_period_s",
                                    "latency_window", "overrun_threshold_s", "stream", "lcm_url",
                                    "lcm_channel_prefix", "lcm_key_file", "producer_id"};
@@ -83,6 +83,7 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
     badParam(pnh, "mode", "expected 'deterministic' or 'explore', got '" + mode + "'");
   }
   readOptional(pnh, "enabled", p.enabled, "a bool");
+  readOptional(pnh, "zero_when_disabled", p.zero_when_disabled, "a bool");
 
   XmlRpc::XmlRpcValue goal;
   if (readOptional(pnh, "goal", goal, "a list [x, y, z] of numbers")) {

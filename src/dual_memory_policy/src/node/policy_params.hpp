@@ -25,6 +25,7 @@ struct PolicyNodeParams {
   PolicyMode mode = PolicyMode::kDeterministic;
   bool enabled = false;                       // publish only after ~enable (real vehicles)
   double action_scale = 1.0;                  // (0, 1]: published setpoint = the policy's x this
+  bool zero_when_disabled = false;            // while disabled publish zero setpoints (PX4 OFFBOARD)
   std::optional<Eigen::Vector3d> goal_map_m;  // ~goal [x, y, z] in map: used without `episode`
   double sensor_timeout_s = 0.25;             // ROS time without scan or odom -> zero setpoint
   std::string frame_prefix;                   // empty: the namespace without the leading slash

@@ -39,6 +39,7 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     ROS_WARN("policy_node: unknown parameter %s/%s ignored", pnh_.getNamespace().c_str(),
              name.c_str());
   }
+  if (params_.goal_map_m) goal_ = GoalPoint{kMapFrame, *params_.goal_map_m};
   const std::string prefix = framePrefix(nh_, pnh_, params_);
   odom_frame_ = prefix.empty() ? "odom" : prefix + "/odom";
   base_stabilized_frame_ = prefix.empty() ? "base_stabilized" : prefix + "/base_stabilized";
@@ -57,7 +58,8 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
            describe(model).c_str(), model.path.c_str(), modeName(params_.mode),
            rules_.enabled() ? "enabled" : "disabled until ~enable", action_scale_, odom_frame_.c_str(),
            base_stabilized_frame_.c_str(), params_.sensor_timeout_s,
-           params_.goal_map_m ? "from ~goal (used without an episode topic)" : "from the episode topic");
+           params_.goal_map_m ? "from ~goal or the goal topic (without an episode topic)"
+                              : "from the episode topic, else the goal topic");
 }
 
 PolicyRos::~PolicyRos() {
@@ -143,6 +145,29 @@ PolicyNodeConfig PolicyRos::currentConfig() const {
   return c;
 }
 
+void PolicyRos::onGoal(const geometry_msgs::PoseStamped::ConstPtr& msg) {
+  const geometry_msgs::Point& p = msg->pose.position;
+  const std::string error = goalError(msg->header.frame_id, p.x, p.y, p.z);
+  if (!error.empty()) {
+    if (goal_msg_throttle_.ready()) ROS_WARN("policy_node: goal ignored: %s", error.c_str());
+    return;
+  }
+  const GoalPoint goal{msg->header.frame_id, Eigen::Vector3d(p.x, p.y, p.z)};
+  if (goal_ && goal_->frame == goal.frame && goal_->point_m == goal.point_m) return;  // repeated
+  goal_ = goal;
+  // The policy learnt one goal per episode: a new goal starts its memory afresh.
+  resetMemory();
+  ROS_INFO("policy_node: new goal (%.2f, %.2f, %.2f) in %s; memory reset", p.x, p.y, p.z, goal.frame.c_str());
+}
+
+bool PolicyRos::onResetMemory(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  resetMemory();
+  res.success = true;
+  res.message = "memory reset: the next step starts like an episode's first";
+  ROS_INFO("policy_node: %s", res.message.c_str());
+  return true;
+}
+
 void PolicyRos::answerPending() {
   if (sync_.takeReady()) answerScan(std::move(pending_scan_), false);
 }
@@ -160,10 +185,10 @@ void PolicyRos::answerScan(sensor_msgs::LaserScan::ConstPtr scan, bool unsynced)
   }
   const EpisodeMessage* episode_msg = sync_.episodeFor(stamp_ns);
   std::optional<EpisodeInfo> episode;
-  std::optional<Eigen::Vector3d> goal_map = params_.goal_map_m;
+  std::optional<GoalPoint> goal = goal_;
   if (episode_msg) {
     episode = episode_msg->info;
-    goal_map = episode_msg->goal_map_m;
+    goal = GoalPoint{kMapFrame, episode_msg->goal_map_m};
   }
   const bool terminal = episode && episode->done;
   if (rules_.joinsOutcome(stamp_ns)) {
@@ -177,7 +202,7 @@ void PolicyRos::answerScan(sensor_msgs::LaserScan::ConstPtr scan, bool unsynced)
     ROS_INFO("policy_node: sensors back; memory reset");
   }
   Eigen::Vector3d goal_odom;
-  if (!goalInOdom(goal_map, &goal_odom)) {
+  if (!goalInOdom(goal, &goal_odom)) {
     answer(stamp, Action{}, true);
     return;
   }
@@ -239,25 +264,25 @@ void PolicyRos::stepPolicy(const sensor_msgs::LaserScan& scan,
   }
 }
 
-bool PolicyRos::goalInOdom(const std::optional<Eigen::Vector3d>& goal_map,
-                           Eigen::Vector3d* goal_odom) {
-  if (!goal_map) {
+bool PolicyRos::goalInOdom(const std::optional<GoalPoint>& goal, Eigen::Vector3d* goal_odom) {
+  if (!goal) {
     if (goal_throttle_.ready()) {
-      ROS_WARN("policy_node: no goal (no episode topic and no ~goal): zero-velocity setpoint");
+      ROS_WARN("policy_node: no goal (no episode topic, no goal message and no ~goal): "
+               "zero-velocity setpoint");
     }
     return false;
   }
   geometry_msgs::TransformStamped t;
   try {
-    t = tf_buffer_.lookupTransform(odom_frame_, kMapFrame, ros::Time(0));
+    t = tf_buffer_.lookupTransform(odom_frame_, goal->frame, ros::Time(0));
   } catch (const tf2::TransformException& e) {
     if (goal_throttle_.ready()) {
       ROS_WARN("policy_node: cannot move the goal from %s into %s (%s): zero-velocity setpoint",
-               kMapFrame, odom_frame_.c_str(), e.what());
+               goal->frame.c_str(), odom_frame_.c_str(), e.what());
     }
     return false;
   }
-  *goal_odom = transformed(t.transform, *goal_map);
+  *goal_odom = transformed(t.transform, goal->point_m);
   return true;
 }
 
@@ -294,12 +319,20 @@ void PolicyRos::onStreamWake() {
 
 void PolicyRos::answer(const ros::Time& stamp, const Action& setpoint, bool zero) {
   fillSetpoint(answer_msg_, base_stabilized_frame_, stamp, setpoint);
-  if (!rules_.answered(zero)) return;
+  if (!rules_.answered(zero)) {
+    if (params_.zero_when_disabled) publishZero(stamp);
+    return;
+  }
   setpoint_pub_.publish(answer_msg_);
   if (viz_pub_.getNumSubscribers() > 0) {
     fillVelocityArrow(viz_msg_, answer_msg_);
     viz_pub_.publish(viz_msg_);
   }
+}
+
+void PolicyRos::publishZero(const ros::Time& stamp) {
+  fillSetpoint(watchdog_msg_, base_stabilized_frame_, stamp, Action{});
+  setpoint_pub_.publish(watchdog_msg_);
 }
 
 void PolicyRos::onWatchdog(const ros::SteadyTimerEvent&) {
@@ -308,11 +341,11 @@ void PolicyRos::onWatchdog(const ros::SteadyTimerEvent&) {
   if (why.empty()) return;
   if (silence_throttle_.ready()) {
     ROS_WARN("policy_node: %s (timeout %.2f s): zero-velocity setpoints%s", why.c_str(),
-             params_.sensor_timeout_s, rules_.enabled() ? "" : " (disabled: not published)");
+             params_.sensor_timeout_s,
+             rules_.enabled() || params_.zero_when_disabled ? "" : " (disabled: not published)");
   }
-  if (!rules_.watchdogZero()) return;
-  fillSetpoint(watchdog_msg_, base_stabilized_frame_, ros::Time::now(), Action{});
-  setpoint_pub_.publish(watchdog_msg_);
+  if (!rules_.watchdogZero() && !params_.zero_when_disabled) return;
+  publishZero(ros::Time::now());
 }
 
 void PolicyRos::onDiagnostics(const ros::SteadyTimerEvent&) {
@@ -406,7 +439,9 @@ void PolicyRos::connect() {
   scan_sub_ = nh_.subscribe("scan", 2, &PolicyRos::onScan, this, hints);
   odom_sub_ = nh_.subscribe("mavros/local_position/odom", 20, &PolicyRos::onOdometry, this, hints);
   episode_sub_ = nh_.subscribe("episode", 10, &PolicyRos::onEpisode, this, hints);
+  goal_sub_ = nh_.subscribe("goal", 10, &PolicyRos::onGoal, this);
   enable_srv_ = pnh_.advertiseService("enable", &PolicyRos::onEnable, this);
+  reset_memory_srv_ = pnh_.advertiseService("reset_memory", &PolicyRos::onResetMemory, this);
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<PolicyNodeConfig>>(reconfigure_mutex_, pnh_);
   reconfigure_->updateConfig(currentConfig());  // the validated parameters, not the server's clamped copy
   reconfigure_->setCallback([this](PolicyNodeConfig& c, uint32_t level) { onReconfigure(c, level); });

@@ -31,7 +31,9 @@
 #include <boost/thread/recursive_mutex.hpp>
 #include <dual_memory_policy/PolicyNodeConfig.h>
 #include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TwistStamped.h>
+#include <std_srvs/Trigger.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
@@ -54,6 +56,12 @@ namespace dual_memory_policy {
 namespace node {
 
 // What the node counts itself; the answers' counters are AnswerRules'.
+// A goal point and the frame it is given in (moved into odom by tf2 at every scan).
+struct GoalPoint {
+  std::string frame;
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
+};
+
 struct PolicyCounters {
   uint64_t dropped_scans = 0;  // bad geometry
   uint64_t bad_odometry = 0;   // non-finite pose or twist
@@ -75,6 +83,9 @@ class PolicyRos {
   void onOdometry(const nav_msgs::Odometry::ConstPtr& msg);
   void onEpisode(const uav_nav_msgs::EpisodeStep::ConstPtr& msg);
   bool onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
+  // `goal` (a real vehicle): replaces ~goal and the previous goal message; the memory restarts.
+  void onGoal(const geometry_msgs::PoseStamped::ConstPtr& msg);
+  bool onResetMemory(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   // dynamic_reconfigure (enabled, action_scale): a refused request is answered with the current
   // configuration and a warning, and nothing changes.
   void onReconfigure(PolicyNodeConfig& config, uint32_t level);
@@ -88,12 +99,15 @@ class PolicyRos {
   void answerScan(sensor_msgs::LaserScan::ConstPtr scan, bool unsynced);
   void stepPolicy(const sensor_msgs::LaserScan& scan, const std::optional<EpisodeInfo>& episode,
                   bool terminal, const Eigen::Vector3d& goal_odom);
-  // goal_map: from the episode message, else ~goal; false (warned) if none or no transform.
-  bool goalInOdom(const std::optional<Eigen::Vector3d>& goal_map, Eigen::Vector3d* goal_odom);
+  // goal: from the episode message, else the `goal` topic, else ~goal; false (warned) if none
+  // or no transform into odom.
+  bool goalInOdom(const std::optional<GoalPoint>& goal, Eigen::Vector3d* goal_odom);
   void adoptPendingModel();
   void resetMemory();
-  // Answers the scan with this stamp: published if enabled, kept for duplicates and ~enable.
+  // Answers the scan with this stamp: published if enabled, kept for duplicates and ~enable;
+  // disabled with ~zero_when_disabled a zero setpoint goes out instead.
   void answer(const ros::Time& stamp, const Action& setpoint, bool zero);
+  void publishZero(const ros::Time& stamp);
   // ~stream: a new version or a larger quota may let the withheld observation be answered.
   void onStreamWake();
   // Every /diagnostics value; its counters are also the shutdown summary.
@@ -126,6 +140,7 @@ class PolicyRos {
   sensor_msgs::LaserScan::ConstPtr pending_scan_;  // ScanSync's pending stamp
   std::chrono::steady_clock::time_point pending_received_;
   std::optional<VehicleView> vehicle_;  // of the latest valid odometry
+  std::optional<GoalPoint> goal_;       // ~goal, then the latest valid `goal` message
   geometry_msgs::TwistStamped answer_msg_, watchdog_msg_;
   StepRecord record_;
   bool record_latency_ = true;  // not for withheld answers: they waited for the trainer
@@ -133,7 +148,7 @@ class PolicyRos {
   LatencyWindow latency_;
   PolicyCounters counters_;
   WallThrottle silence_throttle_{2.0}, scan_throttle_{2.0}, odom_throttle_{2.0},
-      nonfinite_throttle_{2.0}, goal_throttle_{2.0}, sync_throttle_{5.0}, gap_throttle_{5.0};
+      nonfinite_throttle_{2.0}, goal_throttle_{2.0}, goal_msg_throttle_{2.0}, sync_throttle_{5.0}, gap_throttle_{5.0};
 
   // shared with the reload thread
   std::atomic<uint64_t> reloads_ok_{0}, reloads_failed_{0};
@@ -142,8 +157,8 @@ class PolicyRos {
   ros::Publisher setpoint_pub_, diagnostics_pub_;
   ros::Publisher viz_pub_;  // ~viz: the published setpoint as an arrow, only while watched
   visualization_msgs::Marker viz_msg_;
-  ros::Subscriber scan_sub_, odom_sub_, episode_sub_;
-  ros::ServiceServer enable_srv_, reload_srv_;
+  ros::Subscriber scan_sub_, odom_sub_, episode_sub_, goal_sub_;
+  ros::ServiceServer enable_srv_, reset_memory_srv_, reload_srv_;
   ros::SteadyTimer watchdog_timer_, diagnostics_timer_, collect_timer_;
 
   // On the global queue (the control thread); created last, as its first callback uses the rest.

@@ -14,7 +14,8 @@ namespace {
 // Parameters that are not numbers in SimConfig, read apart from forEachConfigField.
 const char* const kOtherParamNames[] = {"lidar/caster", "mode",         "layouts",        "seed",
                                         "auto_reset",   "frame_prefix", "status_period_s", "vehicles",
-                                        "viz/enabled",  "viz/max_rate_hz"};
+                                        "viz/enabled",  "viz/max_rate_hz", "scan/beams", "scan/fov_deg",
+                                        "publish_episode"};
 
 [[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name, const char* what) {
   throw std::invalid_argument("parameter " + pnh.resolveName(name) + ": " + what);
@@ -128,6 +129,19 @@ NodeParams readNodeParams(const ros::NodeHandle& pnh) {
     if (!(p.viz_max_rate_hz > 0.0) || !std::isfinite(p.viz_max_rate_hz)) {
       badParam(pnh, "viz/max_rate_hz", "must be finite and > 0");
     }
+  }
+  if (pnh.hasParam("scan/beams")) {
+    if (!pnh.getParam("scan/beams", p.scan_beams)) badParam(pnh, "scan/beams", "expected an integer");
+    if (p.scan_beams != 0 && (p.scan_beams < 2 || p.scan_beams > 4096)) {
+      badParam(pnh, "scan/beams", "must be 0 (the simulator's 360 beams) or in [2, 4096]");
+    }
+  }
+  if (pnh.hasParam("scan/fov_deg")) {
+    if (!pnh.getParam("scan/fov_deg", p.scan_fov_deg)) badParam(pnh, "scan/fov_deg", "expected a number");
+    if (!(p.scan_fov_deg > 0.0 && p.scan_fov_deg <= 360.0)) badParam(pnh, "scan/fov_deg", "must be in (0, 360]");
+  }
+  if (pnh.hasParam("publish_episode") && !pnh.getParam("publish_episode", p.publish_episode)) {
+    badParam(pnh, "publish_episode", "expected a bool");
   }
   return p;
 }

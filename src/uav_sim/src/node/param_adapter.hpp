@@ -28,6 +28,12 @@ struct NodeParams {
   double status_period_s = 10.0; // wall-clock period of the counters log line
   bool viz = true;               // ~viz/enabled: the rviz topics viz/scene, viz/movers, viz/path
   double viz_max_rate_hz = 20.0; // ~viz/max_rate_hz: wall-clock cap of viz/movers and viz/path
+  // ~scan/beams, ~scan/fov_deg: `scan` as another lidar's layout (a real vehicle's sensor, e.g.
+  // 720 over 270), beams spread over fov_deg centred on x with both ends (ray_lidar.hpp);
+  // 0 beams: the simulator's own 360-beam scan.
+  int scan_beams = 0;
+  double scan_fov_deg = 360.0;
+  bool publish_episode = true;   // ~publish_episode false: no `episode` topic, as on a real vehicle
 };
 
 // Parameter names mirror the struct fields of config.hpp: `~physics_rate_hz`,

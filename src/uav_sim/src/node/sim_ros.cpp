@@ -91,6 +91,7 @@ struct SimRos::Vehicle {
 
   ros::Publisher scan_pub, odom_pub, episode_pub;
   std::unique_ptr<VehicleViz> viz;  // ~viz/enabled
+  std::unique_ptr<RayLidar> other_lidar;  // ~scan/beams: `scan` is this lidar's
   ros::Subscriber setpoint_sub, setpoint_unstamped_sub;
   ros::ServiceServer reset_srv;
 
@@ -137,11 +138,18 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     r.scan_msg.angle_min = static_cast<float>(scan.angle_min_rad);
     r.scan_msg.angle_increment = static_cast<float>(scan.angle_increment_rad);
     r.scan_msg.angle_max = static_cast<float>(scan.angle_min_rad + scan.angle_increment_rad * (kNumBeams - 1));
+    if (params_.scan_beams > 0) {
+      const BeamLayout layout = centredLayout(params_.scan_beams, params_.scan_fov_deg * M_PI / 180.0);
+      r.other_lidar = std::make_unique<RayLidar>(layout, config_.lidar.range_max_m);
+      r.scan_msg.angle_min = static_cast<float>(layout.angle_min_rad);
+      r.scan_msg.angle_increment = static_cast<float>(layout.angle_increment_rad);
+      r.scan_msg.angle_max = static_cast<float>(layout.angle_min_rad + layout.angle_increment_rad * (layout.beams - 1));
+    }
     r.scan_msg.time_increment = 0.0f;  // all beams are cast at the same instant
     r.scan_msg.scan_time = static_cast<float>(1.0 / config_.control_rate_hz);
     r.scan_msg.range_min = static_cast<float>(scan.range_min_m);
     r.scan_msg.range_max = static_cast<float>(scan.range_max_m);
-    r.scan_msg.ranges.resize(kNumBeams);
+    r.scan_msg.ranges.resize(r.other_lidar ? static_cast<size_t>(r.other_lidar->layout().beams) : kNumBeams);
     r.odom_msg.header.frame_id = r.odom_frame;
     r.odom_msg.child_frame_id = r.base_link_frame;
     r.episode_msg.header.frame_id = "map";
@@ -154,7 +162,7 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     Vehicle* vp = v.get();
     r.scan_pub = r.nh.advertise<sensor_msgs::LaserScan>("scan", kQueueSize);
     r.odom_pub = r.nh.advertise<nav_msgs::Odometry>("mavros/local_position/odom", kQueueSize);
-    r.episode_pub = r.nh.advertise<uav_nav_msgs::EpisodeStep>("episode", kQueueSize);
+    if (params_.publish_episode) r.episode_pub = r.nh.advertise<uav_nav_msgs::EpisodeStep>("episode", kQueueSize);
     r.setpoint_sub = r.nh.subscribe<geometry_msgs::TwistStamped>(
         "mavros/setpoint_velocity/cmd_vel", kQueueSize,
         [this, vp](const geometry_msgs::TwistStamped::ConstPtr& msg) { onSetpointStamped(*vp, msg); },
@@ -200,11 +208,12 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   });
   for (const auto& v : vehicles_) {
     ROS_INFO("uav_sim: %s mode, %.0f Hz physics, %.0f Hz control, topics %s/..., frames map -> %s -> "
-             "{%s -> %s, %s}, layout %d, seed %llu",
+             "{%s -> %s, %s}, layout %d, seed %llu, scan %zu beams over %.1f deg%s",
              lockstep ? "lockstep" : "realtime", config_.physics_rate_hz, config_.control_rate_hz,
              v->nh.getNamespace().c_str(), v->odom_frame.c_str(), v->base_link_frame.c_str(),
              v->laser_frame.c_str(), v->base_stabilized_frame.c_str(), v->current_layout,
-             static_cast<unsigned long long>(v->sim->episode().seed));
+             static_cast<unsigned long long>(v->sim->episode().seed), v->scan_msg.ranges.size(),
+             v->other_lidar ? params_.scan_fov_deg : 360.0, params_.publish_episode ? "" : ", no episode topic");
   }
 }
 
@@ -244,7 +253,11 @@ bool SimRos::advance(Vehicle& v) {
 void SimRos::fillMessages(Vehicle& v, const ros::Time& stamp) {
   const LidarScan& scan = v.sim->scan();
   v.scan_msg.header.stamp = stamp;
-  std::copy(scan.ranges_m.begin(), scan.ranges_m.end(), v.scan_msg.ranges.begin());
+  if (v.other_lidar) {
+    v.sim->castScan(*v.other_lidar, v.scan_msg.ranges);
+  } else {
+    std::copy(scan.ranges_m.begin(), scan.ranges_m.end(), v.scan_msg.ranges.begin());
+  }
 
   const VehicleState state = v.sim->state();
   v.odom_msg.header.stamp = stamp;
@@ -289,7 +302,7 @@ void SimRos::fillMessages(Vehicle& v, const ros::Time& stamp) {
 void SimRos::publishMessages(Vehicle& v, bool with_episode) {
   tf_broadcaster_.sendTransform(v.tf_msgs);
   v.odom_pub.publish(v.odom_msg);
-  if (with_episode) v.episode_pub.publish(v.episode_msg);
+  if (with_episode && params_.publish_episode) v.episode_pub.publish(v.episode_msg);
   v.scan_pub.publish(v.scan_msg);
   if (!v.viz) return;
   const auto start = std::chrono::steady_clock::now();

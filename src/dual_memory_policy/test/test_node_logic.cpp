@@ -253,6 +253,42 @@ TEST(AllFinite, test_nan_or_inf_component_is_detected) {
   EXPECT_FALSE(allFinite(Action{0.f, 0.f, 0.f, -std::numeric_limits<float>::infinity()}));
 }
 
+TEST(GoalMessage, test_a_finite_position_in_a_named_frame_is_usable) {
+  EXPECT_EQ(goalError("map", 28.5, 0.0, 1.5), "");
+  EXPECT_EQ(goalError("uav0/odom", -1.0, 2.0, 0.0), "");
+}
+
+TEST(GoalMessage, test_no_frame_or_a_non_finite_position_is_refused) {
+  EXPECT_NE(goalError("", 1.0, 0.0, 1.0).find("frame_id"), std::string::npos);
+  EXPECT_EQ(goalError("map", kNaN, 0.0, 1.0), "non-finite position");
+  EXPECT_EQ(goalError("map", 1.0, std::numeric_limits<double>::infinity(), 1.0), "non-finite position");
+}
+
+TEST(ActionScale, test_scales_in_zero_exclusive_to_one_are_usable) {
+  EXPECT_EQ(actionScaleError(1.0, false), "");
+  EXPECT_EQ(actionScaleError(0.25, false), "");
+  EXPECT_EQ(actionScaleError(1e-3, false), "");
+  EXPECT_EQ(actionScaleError(1.0, true), "");
+}
+
+TEST(ActionScale, test_zero_negative_above_one_and_nan_are_refused_with_the_value) {
+  for (const double bad : {0.0, -0.5, 1.01, kNaN, std::numeric_limits<double>::infinity()}) {
+    const std::string error = actionScaleError(bad, false);
+    EXPECT_NE(error.find("action_scale must be in (0, 1]"), std::string::npos) << bad << ": " << error;
+  }
+  EXPECT_EQ(actionScaleError(0.0, false), "action_scale must be in (0, 1], got 0");
+}
+
+TEST(ActionScale, test_streaming_refuses_anything_but_one) {
+  EXPECT_NE(actionScaleError(0.5, true).find("~stream"), std::string::npos);
+}
+
+TEST(ActionScale, test_every_component_is_scaled) {
+  const Action sp = scaledSetpoint(Action{3.f, -1.f, 0.5f, -0.8f}, 0.5);
+  EXPECT_EQ(sp, (Action{1.5f, -0.5f, 0.25f, -0.4f}));
+  EXPECT_EQ(scaledSetpoint(Action{3.f, -1.f, 0.5f, -0.8f}, 1.0), (Action{3.f, -1.f, 0.5f, -0.8f}));
+}
+
 }  // namespace
 }  // namespace node
 }  // namespace dual_memory_policy

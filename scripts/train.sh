@@ -9,7 +9,7 @@
 #   VARIANT  mlp | lstm | transformer | dual (default dual)     STEPS  training steps (3000000)
 #   WORKERS  worker processes (2)   ENVS  environments per worker (8)   LAYOUTS  e.g. 0-5 (0-5)
 #   SEED     first seed (1)         RUN_DIR  output directory (runs/<timestamp>_<variant>; an
-#            existing one with a checkpoint is resumed)
+#            existing one with a checkpoint is resumed, and its logs are appended to)
 #   TRAINER_CONFIG  trainer YAML (src/ppo_trainer/config/trainer.yaml)
 #   WORKER_CONFIG   worker YAML (src/rollout_worker/config/rollout_worker.yaml)
 #   WORKER_ARGS     extra worker flags, e.g. "--sim.world.obstacle_density_per_m2=0"
@@ -70,7 +70,7 @@ trap stop_all INT TERM
 "${PYTHON}" -m ppo_trainer.trainer --config "${TRAINER_CONFIG}" --out "${RUN_DIR}" --variant "${VARIANT}" \
   --steps "${STEPS}" --seed "${SEED}" --lcm-url "${UAVNAV_LCM_URL}" --prefix "${PREFIX}" --key-file "${KEY}" \
   ${INIT_WEIGHTS:+--init-weights "${INIT_WEIGHTS}"} \
-  > >(tee "${RUN_DIR}/trainer.log") 2>&1 &
+  > >(tee -a "${RUN_DIR}/trainer.log") 2>&1 &
 trainer=$!
 pids+=("${trainer}")
 
@@ -78,7 +78,7 @@ for ((i = 1; i <= WORKERS; i++)); do
   # shellcheck disable=SC2086
   "${WORKER_BIN}" --config "${WORKER_CONFIG}" --producer_id "${i}" --num_envs "${ENVS}" \
     --layouts "${LAYOUTS}" --seed "${SEED}" --channel_prefix "${PREFIX}" --key_file "${KEY}" \
-    --lcm_url "${UAVNAV_LCM_URL}" ${WORKER_ARGS} > "${RUN_DIR}/worker_${i}.log" 2>&1 &
+    --lcm_url "${UAVNAV_LCM_URL}" ${WORKER_ARGS} >> "${RUN_DIR}/worker_${i}.log" 2>&1 &
   pids+=("$!")
 done
 

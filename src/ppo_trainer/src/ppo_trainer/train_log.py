@@ -1,7 +1,10 @@
 """CSV logs of training: one row per update (updates.csv) and one per finished episode
 (episodes.csv), raw rewards only. Rows are flushed as written; on resume the update rows after
 the checkpoint's update are dropped (they are redone), episode rows are kept (they happened).
-`scripts/plot_training.py` turns them into curves.
+A kill can land between the checkpoint and its row, or inside a row: on resume a torn last line
+is cut from both files, an incomplete update row is dropped, and the checkpoint's own row (the
+checkpoint carries it) is put back if the file lacks it, so updates.csv counts 1..N without a
+hole (scripts/chaos_train.sh checks it). `scripts/plot_training.py` turns them into curves.
 """
 
 from __future__ import annotations
@@ -40,9 +43,21 @@ def _fmt(v: Any) -> Any:
     return v
 
 
+def _cut_torn_tail(path: str) -> None:
+    """A process killed inside a write leaves a last line without its newline: that partial row
+    is cut, so the next row starts on a line of its own."""
+    if not os.path.exists(path):
+        return
+    with open(path, "rb+") as f:
+        data = f.read()
+        if data and not data.endswith(b"\n"):
+            f.truncate(data.rfind(b"\n") + 1)
+
+
 class _CsvFile:
     def __init__(self, path: str, columns: List[str]) -> None:
         self.columns = columns
+        _cut_torn_tail(path)
         new = not os.path.exists(path) or os.path.getsize(path) == 0
         self._f = open(path, "a", newline="")
         self._w = csv.DictWriter(self._f, fieldnames=columns, extrasaction="raise")
@@ -58,12 +73,23 @@ class _CsvFile:
         self._f.close()
 
 
-def _drop_updates_after(path: str, last_update: int) -> None:
-    if not os.path.exists(path):
-        return
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    keep = [r for r in rows if r.get("update", "").isdigit() and int(r["update"]) <= last_update]
+def _complete(row: Dict[str, Any]) -> bool:
+    """csv.DictReader puts None where a short (torn) row has no field, and under None what a
+    long one has too many."""
+    return None not in row and all(row.get(c) is not None for c in UPDATE_COLUMNS)
+
+
+def _drop_updates_after(path: str, last_update: int, last_row: Optional[Dict[str, Any]]) -> None:
+    """Keeps the complete rows up to last_update; appends last_row (the checkpoint's) if the
+    file has no complete row of last_update."""
+    rows: List[Dict[str, Any]] = []
+    if os.path.exists(path):
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    keep = [r for r in rows if _complete(r) and r["update"].isdigit() and int(r["update"]) <= last_update]
+    if last_row is not None and int(last_row["update"]) == last_update and \
+            not any(int(r["update"]) == last_update for r in keep):
+        keep.append({k: _fmt(last_row.get(k, "")) for k in UPDATE_COLUMNS})
     tmp = path + ".tmp"
     with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=UPDATE_COLUMNS, extrasaction="ignore")
@@ -73,12 +99,16 @@ def _drop_updates_after(path: str, last_update: int) -> None:
 
 
 class TrainLog:
-    def __init__(self, directory: str, resume_after_update: Optional[int] = None) -> None:
+    def __init__(self, directory: str, resume_after_update: Optional[int] = None,
+                 checkpoint_row: Optional[Dict[str, Any]] = None) -> None:
+        """resume_after_update: the checkpoint's update (None: a fresh run); checkpoint_row: the
+        updates.csv row of that update as the checkpoint saved it."""
         os.makedirs(directory, exist_ok=True)
         self.updates_path = os.path.join(directory, "updates.csv")
         self.episodes_path = os.path.join(directory, "episodes.csv")
         if resume_after_update is not None:
-            _drop_updates_after(self.updates_path, resume_after_update)
+            _cut_torn_tail(self.updates_path)
+            _drop_updates_after(self.updates_path, resume_after_update, checkpoint_row)
         self._updates = _CsvFile(self.updates_path, UPDATE_COLUMNS)
         self._episodes = _CsvFile(self.episodes_path, EPISODE_COLUMNS)
 

@@ -184,6 +184,7 @@ class Trainer:
         self.training_step = 0
         self.update_index = 0
         self.episodes_total = 0
+        self._last_row: Optional[Dict[str, Any]] = None  # updates.csv row of update_index, checkpointed with it
         self.weights_dir = os.path.join(cfg.out_dir, "weights")
         self.checkpoint_path = os.path.join(cfg.out_dir, "checkpoint.pt")
         self.log_dir = os.path.join(cfg.out_dir, "logs")
@@ -194,7 +195,7 @@ class Trainer:
         self.resumed = cfg.resume and self._resume()
         if not self.resumed and cfg.init_weights:
             self._load_init_weights(cfg.init_weights)
-        self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None)
+        self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None, self._last_row)
         # A new session on every start: chunks signed for an earlier session are refused.
         self.session_id = int.from_bytes(os.urandom(8), "big") >> 1
         self.intake: Optional[ChunkIntake] = None
@@ -250,6 +251,7 @@ class Trainer:
         self.update_index = int(state["update"])
         self.episodes_total = int(state["episodes_total"])
         self.curriculum.load_state_dict(state.get("curriculum", {"stage": 0, "recent": []}))
+        self._last_row = state.get("update_row")
         return True
 
     def save_checkpoint(self) -> None:
@@ -258,7 +260,7 @@ class Trainer:
             "update": self.update_index, "episodes_total": self.episodes_total,
             "updater": self.updater.state_dict(), "reward_scaler": self.scaler.state_dict(),
             "obs_rms": self.obs_rms.state_dict(), "curriculum": self.curriculum.state_dict(),
-            "trainer_config": self.cfg.to_dict()})
+            "trainer_config": self.cfg.to_dict(), "update_row": self._last_row})
 
     # ----- weights and announces -----
     def weight_path(self, version: int) -> str:
@@ -456,13 +458,17 @@ class Trainer:
             phase["export_s"] = time.perf_counter()
             self._export()
             phase["export_s"] = time.perf_counter() - phase["export_s"]
-        phase["checkpoint_s"] = time.perf_counter()
+        # The row goes into the checkpoint too (its checkpoint_s unknown yet, update_s without
+        # it): a kill between the two leaves a resumable run whose log has no hole.
+        row = self._update_row(stats, self.clock() - t_start, lag)
+        row.update(phase, checkpoint_s=float("nan"))
+        self._last_row = dict(row)
+        t_checkpoint = time.perf_counter()
         if self.update_index % self.cfg.checkpoint_every == 0:
             self.save_checkpoint()
-        phase["checkpoint_s"] = time.perf_counter() - phase["checkpoint_s"]
-        update_s = self.clock() - t_start
-        row = self._update_row(stats, update_s, lag)
-        row.update(phase)
+        row["checkpoint_s"] = time.perf_counter() - t_checkpoint
+        row["update_s"] = self.clock() - t_start
+        row["steps_per_s"] = stats.steps / row["update_s"] if row["update_s"] > 0 else float("nan")
         self.log.log_update(row)
         self._reached_at = None
         self._last_progress = self.clock()

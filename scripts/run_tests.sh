@@ -26,9 +26,10 @@ for t in "${ROOT}"/test/*.test; do
 done
 
 echo "== pytest"
-# Python tests live beside each package's gtests as test_*.py (rostest nodes are named otherwise);
-# their basenames must be unique across packages (pytest's default prepend import mode).
-mapfile -t pytest_dirs < <(find src -path '*/test/test_*.py' -printf '%h\n' | sort -u)
+# Python tests live beside each package's gtests as test_*.py (rostest nodes are named otherwise),
+# and the cross-package ones in test/; their basenames must be unique (pytest's default prepend
+# import mode).
+mapfile -t pytest_dirs < <(find src test -path '*test/test_*.py' -printf '%h\n' | sort -u)
 rc=5
 if [ "${#pytest_dirs[@]}" -gt 0 ]; then
   "${PYTHON}" -m pytest -q -p no:cacheprovider "${pytest_dirs[@]}" \

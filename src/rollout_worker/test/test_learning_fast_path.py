@@ -13,6 +13,12 @@ after 40 updates: 0.41-0.67 and 370-671 (the recipe's stochastic policy plateaus
 The test needs every trained seed above the best untrained seed by max(100, 10 sd of the
 untrained seeds) and a success rate of at least 0.2 on every seed: the untrained policy's is
 exactly 0 on every seed, so 0.2 of 32+ episodes per seed cannot happen without learning.
+
+Datagram loss (issue 8, 7): the worker drops RW_LEARNING_DROP (default 0.1) of its chunks before
+sending (--drop_fraction, seeded), so the run learns through the loss the protocol must survive
+(docs/lcm_protocol.md "Liveness"); the trainer must count every drop as lost and nothing else.
+RW_LEARNING_DROP=0 is the loss-free run (then nothing may be lost). The two are compared in
+docs/rollout_worker.md.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from ppo_trainer.trainer import Trainer, TrainerConfig
 from worker_process import find_worker, new_key_file, stop_worker
 
 UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "40"))
+DROP = float(os.environ.get("RW_LEARNING_DROP", "0.1"))
 SEEDS = (101, 102, 103, 104, 105)
 EVAL_STEPS = 4096
 EASY_WORLD = ["--layouts=0", "--sim.world.length_m=8", "--sim.world.goal_x_m=6.5",
@@ -66,20 +73,31 @@ def test_fast_path_training_raises_return_far_beyond_the_untrained_spread(tmp_pa
 
     proc = subprocess.Popen(
         [str(worker), f"--key_file={key_file}", f"--channel_prefix={prefix}", "--producer_id=1",
-         "--num_envs=16", "--seed=1", "--status_period_s=0", *EASY_WORLD],
+         "--num_envs=16", "--seed=1", "--status_period_s=0", f"--drop_fraction={DROP}", "--print_stats",
+         *EASY_WORLD],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rows: List[Dict[str, float]] = []
     try:
         trainer.run(max_updates=UPDATES, on_update=lambda r: rows.append(r.row))
     finally:
-        err = stop_worker(proc)
+        out, err = stop_worker(proc)
         trainer.close()
     assert proc.returncode == 0, err
     assert len(rows) == UPDATES, err
     # Every update's log-probabilities matched the C++ producer's before its first gradient step.
     assert max(r["max_log_prob_diff"] for r in rows) < 1e-4
     k = trainer.counters()
-    assert k.total("lost") == 0 and k.unattributed.bad_tag == 0 and k.unattributed.decode_failures == 0
+    assert k.unattributed.bad_tag == 0 and k.unattributed.decode_failures == 0 and k.unattributed.overflow == 0
+    dropped = json.loads(next(line for line in out.splitlines() if line.startswith("STATS "))[6:])["dropped"]
+    # Each drop a later chunk followed is a gap the trainer counted; no chunk was lost otherwise
+    # (the drops after the trainer's last read are the slack).
+    assert k.total("lost") <= dropped, (k.total("lost"), dropped)
+    assert (k.total("lost") > 0) == (DROP > 0), (k.total("lost"), dropped)
+    loss = (f"drop_fraction {DROP}: worker dropped {dropped} chunks, trainer counted {k.total('lost')} lost; "
+            f"top-ups {rows[-1]['top_ups']} (stall {rows[-1]['stall_top_ups']}), short batches "
+            f"{rows[-1]['short_batches']}; training success in the last 5 updates "
+            f"{np.round([r['success_rate'] for r in rows[-5:]], 2)}")
+    print(loss, file=sys.stderr)
 
     after = score(worker, trainer.weight_path(trainer.version), str(key_file), prefix)
     r0 = np.array([s["mean_return"] for s in before])

@@ -87,7 +87,7 @@ def test_worker_memory_spans_swaps_past_step_300_and_the_trainer_replays_it_exac
         trainer.run(max_updates=UPDATES, on_update=lambda r: rows.append(r.row),
                     should_stop=lambda: time.monotonic() > deadline)
     finally:
-        err = stop_worker(proc)
+        _, err = stop_worker(proc)
         trainer.close()
         chunks = listener.close()
     diffs = [r["max_log_prob_diff"] for r in rows]

@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 from pathlib import Path
+from typing import Tuple
 
 import pytest
 
@@ -28,13 +29,13 @@ def new_key_file(tmp_path: Path) -> Path:
     return key_file
 
 
-def stop_worker(proc: subprocess.Popen) -> str:
+def stop_worker(proc: subprocess.Popen) -> Tuple[str, str]:
     """Stops a worker with SIGINT (it ends and sends its episodes in flight), killing it if it has
-    not exited after 30 s; returns its stderr."""
+    not exited after 30 s; returns its stdout ("" if not piped) and stderr."""
     proc.send_signal(signal.SIGINT)
     try:
-        _, err = proc.communicate(timeout=30)
+        out, err = proc.communicate(timeout=30)
     except subprocess.TimeoutExpired:
         proc.kill()
-        _, err = proc.communicate()
-    return err
+        out, err = proc.communicate()
+    return out or "", err or ""

@@ -24,13 +24,14 @@ catkin_package(
 
 # ---- uav_nav_lcm: producer side of the LCM protocol (docs/lcm_protocol.md) -------------------
 # HMAC envelopes (OpenSSL), sealed publishing, ChunkWriter, announce receiver and follower, status
-# reporter, the end-reason and reward-term rules, wall_throttle, hex.
+# reporter, weight blob assembler, the end-reason and reward-term rules, wall_throttle, hex.
 add_library(uav_nav_lcm
   src/envelope.cpp
   src/sealed_publisher.cpp
   src/chunk_writer.cpp
   src/announce_receiver.cpp
   src/announce_follower.cpp
+  src/blob_assembler.cpp
   src/producer_status.cpp)
 target_include_directories(uav_nav_lcm PUBLIC include ${uav_nav_msgs_INCLUDE_DIRS})
 target_link_libraries(uav_nav_lcm ${LCM_LIBRARY} OpenSSL::Crypto Threads::Threads)
@@ -53,6 +54,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_chunk_writer.cpp
     test/test_announce_receiver.cpp
     test/test_announce_follower.cpp
+    test/test_blob_assembler.cpp
     test/test_producer_status.cpp
     test/test_end_reason.cpp
     test/test_reward_terms.cpp)

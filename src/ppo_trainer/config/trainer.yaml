@@ -57,6 +57,8 @@ key_file: config/lcm_hmac.key
 expected_producers: 1    # quota of the first version: steps_per_update / this (+ margin)
 quota_margin: 32
 announce_period_s: 1.0
+send_blob: false         # true: weight files also go out in policy_blob_piece messages (producers on other hosts)
+blob_period_s: 2.0       # and again this often, for producers that lost a piece
 stall_timeout_s: 5.0
 quota_grace_s: 0.5
 episode_timeout_s: 120.0

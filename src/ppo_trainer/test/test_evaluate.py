@@ -100,7 +100,8 @@ def test_a_deterministic_worker_publishes_nothing_and_a_sampling_one_sends_each_
     prefix = f"EVAL{os.getpid()}_{time.monotonic_ns() % 10**9}_"
     s = ev.EVAL_SETS["static"]
     common = (f"--key_file={key_file}", f"--channel_prefix={prefix}", f"--lcm_url={URL}", "--session_id=5")
-    with LcmIntake(URL, key, codec.rollout_channel(prefix), 5) as intake:
+    # A fixed-weights worker sends where no trainer listens (codec.fixed_rollout_channel).
+    with LcmIntake(URL, key, codec.fixed_rollout_channel(prefix), 5) as intake:
         worker_run(weights, s, 4, 1, tmp_path / "det.csv", ("--deterministic",) + common)
         time.sleep(0.5)
         assert intake.queued() == 0

@@ -131,6 +131,27 @@ def test_announce_round_trip_and_quota_for_listed_and_unlisted_producers():
     assert d.quota_for(5) == 600 and d.quota_for(42) == 100
 
 
+def test_blob_pieces_split_a_file_into_48_kb_datagrams_and_round_trip():
+    data = bytes(range(256)) * 500  # 128,000 bytes -> 3 pieces
+    pieces = codec.split_blob(7, data)
+    assert [(p.version, p.index, p.count, len(p.data)) for p in pieces] == \
+        [(7, 0, 3, 49152), (7, 1, 3, 49152), (7, 2, 3, 128000 - 2 * 49152)]
+    sealed = [codec.seal(KEY, codec.blob_channel("P_"), 9, codec.encode_blob_piece(p)) for p in pieces]
+    assert max(len(m) for m in sealed) < 60000  # one datagram each (docs/lcm_protocol.md)
+    back = [codec.decode_blob_piece(codec.open_envelope(KEY, "P_BLOB", m)[1]) for m in sealed]
+    assert b"".join(p.data for p in back) == data and back == pieces
+    with pytest.raises(ValueError):
+        codec.encode_blob_piece(codec.BlobPiece(1, 3, 3, b"x"))  # index out of range
+    bad = codec.encode_blob_piece(pieces[0])
+    with pytest.raises(codec.PayloadError):
+        codec.decode_blob_piece(bad[:-10])
+
+
+def test_no_prefix_makes_a_fixed_weights_channel_a_trainers_rollout_channel():
+    for prefix in ("UAVNAV_", "X_", "X_ROLLOUT_", ""):
+        assert not codec.fixed_rollout_channel(prefix).endswith("ROLLOUT")
+
+
 def test_status_round_trip_and_out_of_range_fields_are_refused():
     st = codec.Status(producer_id=3, run_id=2**40, policy_version=12, quota=1056, steps=1060, last_sequence=-1)
     assert codec.decode_status(codec.encode_status(st)) == st

@@ -9,6 +9,7 @@ steps_per_chunk: 32      # <= 32: one rollout_chunk per datagram
 lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 channel_prefix: UAVNAV_  # channels <prefix>ROLLOUT (chunks) and <prefix>POLICY (announces)
 key_file: config/lcm_hmac.key   # HMAC key shared with the trainer (scripts/setup.sh makes it)
+weights_transport: file  # file: read the announced path; blob: the trainer's pieces on <prefix>BLOB (another host; trainer send_blob: true)
 status_period_s: 10.0    # a status line on stderr this often
 
 # Simulator (uav_sim::SimConfig), names as in src/uav_sim/config/uav_sim.yaml; defaults are the

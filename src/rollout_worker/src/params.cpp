@@ -97,6 +97,10 @@ std::map<std::string, Setter> setters() {
   str("lcm_url", &WorkerParams::lcm_url);
   str("channel_prefix", &WorkerParams::channel_prefix);
   str("key_file", &WorkerParams::key_file);
+  s["weights_transport"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    if (v != "file" && v != "blob") bad(k, v, "must be file or blob");
+    p.weights_transport = v;
+  };
   str("weights", &WorkerParams::weights);
   i64("session_id", &WorkerParams::session_id);
   i64("quota", &WorkerParams::quota);

@@ -21,6 +21,10 @@ struct WorkerParams {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
   std::string channel_prefix = "UAVNAV_";
   std::string key_file = "config/lcm_hmac.key";
+  // How announced weight files reach this worker: "file" reads the announced path (the
+  // trainer's file system), "blob" reassembles the trainer's policy_blob_piece messages
+  // (another host; the trainer needs send_blob). docs/lcm_protocol.md.
+  std::string weights_transport = "file";
   // Fixed-weights mode (benchmarks, smoke runs): load this file at start instead of waiting
   // for an announce; chunks are signed with session_id and carry the file's policy version.
   std::string weights;

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -26,6 +27,7 @@
 #include "episodes_csv.hpp"
 #include "params.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
+#include "uav_nav_lcm/blob_assembler.hpp"
 #include "uav_nav_lcm/chunk_writer.hpp"
 #include "uav_nav_lcm/envelope.hpp"
 #include "uav_nav_lcm/producer_status.hpp"
@@ -44,6 +46,7 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 struct SendCounts {
   int64_t dropped = 0;  // by --drop_fraction
   int64_t statuses = 0;
+  int64_t blobs = 0;  // weight files reassembled from blob pieces (weights_transport blob)
 };
 
 void printStatus(const rollout_worker::WorkerParams& p, const rollout_worker::RolloutWorker& w,
@@ -77,7 +80,7 @@ void printStats(const rollout_worker::WorkerParams& p, const rollout_worker::Rol
       "\"episodes\": %lld, \"goals\": %lld, \"crashes\": %lld, \"out_of_bounds\": %lld, \"time_limits\": %lld, "
       "\"finished\": %lld, \"mean_return\": %.4f, \"collisions\": %lld, \"outcomes\": {%s}, \"chunks\": %lld, "
       "\"published\": %lld, \"publish_failures\": %lld, \"dropped\": %lld, \"statuses\": %lld, \"adoptions\": %lld, "
-      "\"refusals\": %lld}\n",
+      "\"refusals\": %lld, \"blobs\": %lld}\n",
       static_cast<long long>(p.producer_id), p.num_envs, static_cast<long long>(steps), elapsed_s,
       elapsed_s > 0 ? static_cast<double>(steps) / elapsed_s : 0.0, static_cast<long long>(s.episodes),
       static_cast<long long>(s.goals), static_cast<long long>(s.crashes), static_cast<long long>(s.out_of_bounds),
@@ -86,7 +89,7 @@ void printStats(const rollout_worker::WorkerParams& p, const rollout_worker::Rol
       outcomes.c_str(), static_cast<long long>(s.chunks), static_cast<long long>(pub ? pub->published() : 0),
       static_cast<long long>(pub ? pub->failures() : 0), static_cast<long long>(sc.dropped),
       static_cast<long long>(sc.statuses), static_cast<long long>(s.adoptions),
-      static_cast<long long>(s.refusals));
+      static_cast<long long>(s.refusals), static_cast<long long>(sc.blobs));
   std::fflush(stdout);
 }
 
@@ -111,6 +114,10 @@ int main(int argc, char** argv) {
   // Mean actions are not samples of the policy: a deterministic worker opens no LCM at all,
   // so nothing of an evaluation can reach a trainer.
   const bool publishes = !p.deterministic;
+  // Fixed weights are no trainer's version: their chunks go where no trainer listens.
+  const bool fixed = !p.weights.empty();
+  const std::string rollout_channel = fixed ? uav_nav_lcm::fixedRolloutChannel(p.channel_prefix)
+                                            : uav_nav_lcm::rolloutChannel(p.channel_prefix);
   std::unique_ptr<lcm::LCM> lc;
   std::unique_ptr<uav_nav_lcm::LcmChunkPublisher> publisher;
   std::unique_ptr<uav_nav_lcm::SealedPublisher> status_out;
@@ -125,8 +132,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "rollout_worker: cannot open LCM %s\n", p.lcm_url.c_str());
       return 1;
     }
-    publisher = std::make_unique<uav_nav_lcm::LcmChunkPublisher>(lc.get(), key,
-                                                                  uav_nav_lcm::rolloutChannel(p.channel_prefix));
+    publisher = std::make_unique<uav_nav_lcm::LcmChunkPublisher>(lc.get(), key, rollout_channel);
     sink = [&](const uavnav::rollout_chunk& c) {
       if (p.drop_fraction > 0.0 && drop(drop_rng)) {
         ++counts.dropped;  // its sequence number is used: the trainer sees a gap, as for a lost one
@@ -136,7 +142,7 @@ int main(int argc, char** argv) {
     };
   }
   const int64_t run_id = uav_nav_lcm::newRunId();
-  if (publishes) {
+  if (publishes && !fixed) {
     status_out = std::make_unique<uav_nav_lcm::SealedPublisher>(lc.get(), key,
                                                                 uav_nav_lcm::statusChannel(p.channel_prefix));
     reporter = std::make_unique<uav_nav_lcm::StatusReporter>(p.producer_id, run_id,
@@ -156,8 +162,8 @@ int main(int argc, char** argv) {
   }
   rollout_worker::RolloutWorker& worker = *worker_ptr;
   uav_nav_lcm::AnnounceReceiver receiver(key, uav_nav_lcm::policyChannel(p.channel_prefix), p.producer_id);
+  std::unique_ptr<uav_nav_lcm::BlobAssembler> blobs;
 
-  const bool fixed = !p.weights.empty();
   if (fixed) {
     uav_nav_lcm::AnnounceInfo info;
     std::string error;
@@ -182,6 +188,10 @@ int main(int argc, char** argv) {
     if (publisher) publisher->setSession(p.session_id);
   } else {
     receiver.subscribe(lc.get());
+    if (p.weights_transport == "blob") {
+      blobs = std::make_unique<uav_nav_lcm::BlobAssembler>(key, uav_nav_lcm::blobChannel(p.channel_prefix));
+      blobs->subscribe(lc.get());
+    }
   }
   try {
     if (!p.episodes_csv.empty()) csv = std::make_unique<rollout_worker::EpisodesCsvFile>(p.episodes_csv);
@@ -197,17 +207,23 @@ int main(int argc, char** argv) {
   const std::string episodes = p.episodes > 0 ? std::to_string(p.episodes) + " episodes (seeds from " +
                                                     std::to_string(p.seed) + ")"
                                               : "seed " + std::to_string(p.seed);
-  const std::string output = publishes ? "LCM " + p.lcm_url + ", chunks on " + uav_nav_lcm::rolloutChannel(p.channel_prefix)
+  const std::string output = publishes ? "LCM " + p.lcm_url + ", chunks on " + rollout_channel
                                          : std::string("deterministic: nothing published");
   std::fprintf(stderr, "[rollout_worker %lld] run %lld, %d envs, layouts [%s], %s; %s, %s\n",
                static_cast<long long>(p.producer_id), static_cast<long long>(run_id), p.num_envs, layouts.c_str(),
                episodes.c_str(), output.c_str(),
                fixed ? ("fixed weights " + p.weights).c_str()
-                     : ("waiting for announces on " + uav_nav_lcm::policyChannel(p.channel_prefix)).c_str());
+                     : ("waiting for announces on " + uav_nav_lcm::policyChannel(p.channel_prefix) +
+                        (blobs ? ", weight files from blob pieces on " + uav_nav_lcm::blobChannel(p.channel_prefix)
+                               : std::string(", weight files from the announced path")))
+                           .c_str());
 
   const auto t0 = Clock::now();
   auto last_status = t0;
   int64_t accepted_seen = 0;
+  int64_t pieces_seen = 0;
+  int32_t no_blob_warned = -1;  // version whose announce said no pieces are sent
+  uav_nav_lcm::BlobAssembler::Bytes blob_taken;  // the reassembled file last handed to the worker
   try {
     while (!g_stop.load()) {
       if (p.max_steps > 0 && worker.stats().steps >= p.max_steps) break;
@@ -219,9 +235,33 @@ int main(int argc, char** argv) {
         while (lc->handleTimeout(0) > 0) {
         }
         const int64_t accepted = receiver.counters().accepted;
-        if (accepted != accepted_seen) {
+        const int64_t pieces = blobs ? blobs->counters().pieces : 0;
+        std::optional<uav_nav_lcm::AnnounceInfo> info;
+        bool take = false;
+        if (accepted != accepted_seen || pieces != pieces_seen) {
+          const bool announced = accepted != accepted_seen;
           accepted_seen = accepted;
-          const auto info = receiver.latest();
+          pieces_seen = pieces;
+          info = receiver.latest();
+          // With blob transport an announce is taken only together with its file's bytes
+          // (complete, of the announced SHA-256): when they are first complete, then with every
+          // repeat of the announce, as a file read from the path is.
+          take = info && announced;
+          if (info && blobs) {
+            info->blob = blobs->bytesFor(*info);
+            take = info->blob && (announced || info->blob != blob_taken);
+            if (take) blob_taken = info->blob;
+            counts.blobs = blobs->counters().assembled;
+            if (info->blob_pieces == 0 && no_blob_warned != info->version) {
+              no_blob_warned = info->version;
+              std::fprintf(stderr,
+                           "[rollout_worker %lld] version %d comes without blob pieces (the trainer's send_blob is "
+                           "off): waiting\n",
+                           static_cast<long long>(p.producer_id), info->version);
+            }
+          }
+        }
+        if (take) {
           std::string error;
           switch (worker.onAnnounce(*info, &error)) {
             case rollout_worker::AnnounceOutcome::kAdopted:

@@ -10,13 +10,17 @@
 
 namespace dual_memory_policy {
 
-// Reads the announced file once, checks its SHA-256 against the announce and gives the same
-// bytes to every loader check (the reference replay included); the file must hold the announced
+// Reads the announced file once (or takes its bytes from info.blob, the pieces a producer with
+// `weights_transport: blob` reassembled), checks its SHA-256 against the announce and gives the
+// same bytes to every loader check (the reference replay included); the file must hold the announced
 // version and, where lstm_dim >= 0 (the run's chunks carry LSTM states of that size), an LSTM
 // state of lstm_dim. Throws WeightFileError naming the path and the fault.
 inline WeightFile loadAnnouncedWeights(const uav_nav_lcm::AnnounceInfo& info, int lstm_dim) {
-  WeightFile wf = WeightFile::loadAnnounced(
-      info.path, uav_nav_lcm::toHex(info.sha256.data(), info.sha256.size()), info.version);
+  const std::string sha = uav_nav_lcm::toHex(info.sha256.data(), info.sha256.size());
+  WeightFile wf = info.blob ? WeightFile::fromAnnouncedBytes(*info.blob, sha, info.version,
+                                                             "blob of " + info.path + " (version " +
+                                                                 std::to_string(info.version) + ")")
+                            : WeightFile::loadAnnounced(info.path, sha, info.version);
   const int file_lstm = wf.config().lstmStateSize();
   if (lstm_dim >= 0 && file_lstm != lstm_dim) {
     throw WeightFileError(info.path + ": LSTM size " + std::to_string(file_lstm) +

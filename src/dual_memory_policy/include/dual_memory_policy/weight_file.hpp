@@ -41,6 +41,10 @@ class WeightFile {
   // and the observation/action sizes, then everything load() checks. The producers' one way of
   // adopting an announced file.
   static WeightFile loadAnnounced(const std::string& path, const std::string& sha256_hex, int64_t version);
+  // The same checks on an announced file's bytes that came otherwise (in blob pieces); errors
+  // name `source`.
+  static WeightFile fromAnnouncedBytes(const std::vector<uint8_t>& bytes, const std::string& sha256_hex,
+                                       int64_t version, const std::string& source);
 
   const ModelConfig& config() const { return config_; }
   const std::string& sha256Hex() const { return sha256_hex_; }

@@ -415,7 +415,11 @@ std::vector<uint8_t> readWeightFileBytes(const std::string& path) {
 WeightFile WeightFile::load(const std::string& path) { return fromBytes(readWeightFileBytes(path)); }
 
 WeightFile WeightFile::loadAnnounced(const std::string& path, const std::string& sha256_hex, int64_t version) {
-  const std::vector<uint8_t> bytes = readWeightFileBytes(path);  // its errors name the path
+  return fromAnnouncedBytes(readWeightFileBytes(path), sha256_hex, version, path);  // read errors name the path
+}
+
+WeightFile WeightFile::fromAnnouncedBytes(const std::vector<uint8_t>& bytes, const std::string& sha256_hex,
+                                          int64_t version, const std::string& source) {
   try {
     const std::string actual = dual_memory_policy::sha256Hex(bytes.data(), bytes.size());
     if (actual != sha256_hex) fail("SHA-256 " + actual + " differs from the announced " + sha256_hex);
@@ -432,7 +436,7 @@ WeightFile WeightFile::loadAnnounced(const std::string& path, const std::string&
     file.checkReferenceReplay();
     return file;
   } catch (const WeightFileError& e) {
-    fail(path + ": " + e.what());
+    fail(source + ": " + e.what());
   }
 }
 

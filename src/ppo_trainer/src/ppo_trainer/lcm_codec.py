@@ -1,5 +1,5 @@
 """The LCM wire protocol of docs/lcm_protocol.md: signed envelopes, rollout chunks, announces,
-producer statuses.
+weight blob pieces, producer statuses.
 
 Everything here is pure bytes <-> dataclasses (no sockets). The envelope's HMAC-SHA256 is
 checked before the payload is decoded; a chunk's observations become one read-only numpy view
@@ -13,12 +13,12 @@ import hmac
 import math
 import struct
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from ppo_trainer.observation import OBS_DIM
-from uavnav import policy_announce, producer_status, rollout_chunk, signed_envelope
+from uavnav import policy_announce, policy_blob_piece, producer_status, rollout_chunk, signed_envelope
 
 SCHEMA_VERSION = 1  # signed_envelope and policy_announce
 CHUNK_SCHEMA_VERSION = 2  # rollout_chunk (v2: end_outcome, end_position)
@@ -84,6 +84,16 @@ def policy_channel(prefix: str = DEFAULT_PREFIX) -> str:
 
 def status_channel(prefix: str = DEFAULT_PREFIX) -> str:
     return prefix + "STATUS"
+
+
+def blob_channel(prefix: str = DEFAULT_PREFIX) -> str:
+    return prefix + "BLOB"
+
+
+def fixed_rollout_channel(prefix: str = DEFAULT_PREFIX) -> str:
+    """Where a fixed-weights rollout_worker sends its chunks: no trainer's rollout channel (those
+    end in ROLLOUT) whatever the prefixes, so they can never be trained on."""
+    return prefix + "ROLLOUT_FIXED"
 
 
 # ----- keys -----
@@ -391,3 +401,47 @@ def decode_status(payload: bytes) -> Status:
                            f"last_sequence {m.last_sequence} out of range")
     return Status(producer_id=m.producer_id, run_id=m.run_id, policy_version=m.policy_version,
                   quota=m.quota, steps=m.steps, last_sequence=m.last_sequence)
+
+
+# ----- weight blob pieces (producers that cannot read the announced path) -----
+BLOB_PIECE_BYTES = 48 * 1024  # policy_blob_piece.lcm: at most 48 KB, one datagram with the envelope
+
+
+@dataclass
+class BlobPiece:
+    version: int
+    index: int
+    count: int
+    data: bytes
+
+
+def split_blob(version: int, data: bytes) -> List[BlobPiece]:
+    """A weight file's bytes as the pieces of its announce (blob_pieces = len of the result)."""
+    count = max(1, math.ceil(len(data) / BLOB_PIECE_BYTES))
+    if count > 32767:
+        raise ValueError(f"a {len(data)}-byte file needs {count} pieces, more than an int16 counts")
+    return [BlobPiece(version, i, count, data[i * BLOB_PIECE_BYTES:(i + 1) * BLOB_PIECE_BYTES])
+            for i in range(count)]
+
+
+def encode_blob_piece(p: BlobPiece) -> bytes:
+    if not 0 < len(p.data) <= BLOB_PIECE_BYTES or not 0 <= p.index < p.count:
+        raise ValueError(f"blob piece {p.index} of {p.count} with {len(p.data)} bytes")
+    m = policy_blob_piece()
+    m.schema_version = SCHEMA_VERSION
+    m.version, m.index, m.count = p.version, p.index, p.count
+    m.length = len(p.data)
+    m.data = bytes(p.data)
+    return m.encode()
+
+
+def decode_blob_piece(payload: bytes) -> BlobPiece:
+    try:
+        m = policy_blob_piece.decode(payload)
+    except Exception as e:
+        raise PayloadError(f"policy_blob_piece does not decode: {e}") from e
+    if m.schema_version != SCHEMA_VERSION or not 0 <= m.index < m.count or not 0 < m.length <= BLOB_PIECE_BYTES \
+            or len(m.data) != m.length:  # the lcm module reads a truncated array short, silently
+        raise PayloadError(f"policy_blob_piece: schema {m.schema_version}, piece {m.index} of {m.count}, "
+                           f"{m.length} bytes")
+    return BlobPiece(version=m.version, index=m.index, count=m.count, data=bytes(m.data))

@@ -98,6 +98,10 @@ class TrainerConfig:
     expected_producers: int = 1
     quota_margin: int = 32
     announce_period_s: float = 1.0
+    # Also send each weight file in policy_blob_piece messages on <prefix>BLOB, for producers
+    # that cannot read the announced path (weights_transport: blob), again every blob_period_s.
+    send_blob: bool = False
+    blob_period_s: float = 2.0
     stall_timeout_s: float = 5.0
     quota_grace_s: float = 0.5
     episode_timeout_s: float = 120.0
@@ -221,6 +225,8 @@ class Trainer:
         self._train_short = False
         self.announce: Optional[Announce] = None
         self._last_announce = -math.inf
+        self._blob: List[bytes] = []  # the current version's pieces, sealed
+        self._last_blob = -math.inf
         self._last_progress = clock()
         self._reached_at: Optional[float] = None
         self._episodes_since: List = []
@@ -277,12 +283,23 @@ class Trainer:
             if kept <= self.version - self.cfg.keep_weight_files and not snapshot:
                 os.unlink(os.path.join(self.weights_dir, old))
         self.stage_of_version[self.version] = self.curriculum.stage
+        pieces = codec.split_blob(self.version, data) if self.cfg.send_blob else []
+        if self._lc_pub is not None:
+            channel = codec.blob_channel(self.cfg.channel_prefix)
+            self._blob = [codec.seal(self._key, channel, self.session_id, codec.encode_blob_piece(p)) for p in pieces]
         self.announce = Announce(version=self.version, sha256=hashlib.sha256(data).digest(), path=path,
                                  training_step=self.training_step, default_quota=self.default_quota,
-                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0,
+                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=len(pieces),
                                  curriculum_stage=self.curriculum.stage,
                                  goal_radius_m=self.curriculum.goal_radius_m)
+        self._publish_blob()  # before the announce: a producer finds its pieces in when it reads it
         self._publish_announce()
+
+    def _publish_blob(self) -> None:
+        self._last_blob = self.clock()
+        channel = codec.blob_channel(self.cfg.channel_prefix)
+        for sealed in self._blob:
+            self._lc_pub.publish(channel, sealed)
 
     def _publish_announce(self) -> None:
         self._last_announce = self.clock()
@@ -426,6 +443,8 @@ class Trainer:
             self._last_progress = now
         if self.ready():
             return self.update()
+        if self._blob and now - self._last_blob >= self.cfg.blob_period_s:
+            self._publish_blob()
         if now - self._last_announce >= self.cfg.announce_period_s:
             self._publish_announce()
         return None

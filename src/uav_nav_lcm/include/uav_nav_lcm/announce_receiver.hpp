@@ -7,9 +7,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -28,6 +30,9 @@ struct AnnounceInfo {
   int16_t blob_pieces = 0;
   int16_t curriculum_stage = 0;
   double goal_radius_m = 0.0;  // 0: the producer's own task; else in (0, kMaxGoalRadiusM]
+  // The file's bytes when they came in policy_blob_piece messages (BlobAssembler: complete and
+  // of the announced SHA-256); null: the producer reads `path`. Not part of the message.
+  std::shared_ptr<const std::vector<uint8_t>> blob;
 };
 
 constexpr double kMaxGoalRadiusM = 5.0;

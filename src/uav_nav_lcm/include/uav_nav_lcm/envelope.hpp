@@ -26,6 +26,9 @@ using Digest = std::array<uint8_t, 32>;
 inline std::string rolloutChannel(const std::string& prefix = kDefaultPrefix) { return prefix + "ROLLOUT"; }
 inline std::string policyChannel(const std::string& prefix = kDefaultPrefix) { return prefix + "POLICY"; }
 inline std::string statusChannel(const std::string& prefix = kDefaultPrefix) { return prefix + "STATUS"; }
+// A fixed-weights producer's chunks: no trainer's rollout channel (those end in ROLLOUT) for any
+// prefix, so they can never be trained on.
+inline std::string fixedRolloutChannel(const std::string& prefix = kDefaultPrefix) { return prefix + "ROLLOUT_FIXED"; }
 
 // The shared key from a text file of hex digits (whitespace ignored), at least kMinKeyBytes.
 // Throws std::runtime_error naming the file and the fault.

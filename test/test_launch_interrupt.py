@@ -2,9 +2,10 @@
 
 Each launch/*.launch is started with roslaunch on a master port of its own (roslaunch starts that
 master) and in a session of its own, as a terminal would run it; once every node it started has
-registered with the master, SIGINT goes to roslaunch's process group, as Ctrl-C sends it. Then
+registered with the master, SIGINT goes to roslaunch's process group, as Ctrl-C sends it (all
+launches are started at once so that their start-ups overlap; each test interrupts one). Then
 roslaunch must exit within EXIT_S without escalating any node to SIGTERM or SIGKILL (each node
-stopped on the SIGINT itself), and no process of the launch may be left: roslaunch, its master,
+stopped on the SIGINT itself), and GONE_S after that no process of the launch may be left: roslaunch, its master,
 every node and whatever a node started, found before the interrupt by parent links and after it
 also by the sessions they ran in (roslaunch gives every node a session of its own; a child that
 outlives its node is re-parented to init but keeps the session). rviz.launch runs on an Xvfb
@@ -19,6 +20,7 @@ import socket
 import subprocess
 import time
 import xmlrpc.client
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Iterator, List, Set, Tuple
 
@@ -28,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "src" / "dual_memory_policy" / "weights" / "dual_gate.uavw"
 REGISTER_S = 120.0  # the trainer node imports torch first
 EXIT_S = 30.0
+GONE_S = 5.0  # a process still there this long after roslaunch exited is left behind
 URL = "udpm://239.255.76.67:7853?ttl=0&recv_buf_size=8388608"
 
 
@@ -110,45 +113,69 @@ def display() -> Iterator[str]:
     xvfb.wait(timeout=10)
 
 
-@pytest.mark.parametrize("launch", sorted(p.name for p in (ROOT / "launch").glob("*.launch")))
-def test_sigint_stops_every_process_of_the_launch(launch: str, tmp_path: Path, display: str) -> None:
+LAUNCHES = sorted(p.name for p in (ROOT / "launch").glob("*.launch"))
+
+
+@dataclass
+class Running:
+    proc: subprocess.Popen
+    master: str
+    wanted: Set[str]  # the nodes of `roslaunch --nodes`, and rosout
+    log_path: Path
+
+
+def start(launch: str, tmp: Path, display: str) -> Running:
     port = free_port()
     master = f"http://127.0.0.1:{port}"
-    env = dict(os.environ, ROS_MASTER_URI=master, ROS_HOME=str(tmp_path / "ros_home"), DISPLAY=display)
-    command = [str(ROOT / "launch" / launch), *launch_args(launch, tmp_path)]
+    env = dict(os.environ, ROS_MASTER_URI=master, ROS_HOME=str(tmp / "ros_home"), DISPLAY=display)
+    command = [str(ROOT / "launch" / launch), *launch_args(launch, tmp)]
     nodes = subprocess.run(["roslaunch", "--nodes", *command], env=env, capture_output=True, text=True,
                            check=True).stdout.split()
-    wanted = set(nodes) | {"/rosout"}
-    log_path = tmp_path / "roslaunch.log"
+    log_path = tmp / "roslaunch.log"
     with open(log_path, "w") as log:
-        proc = subprocess.Popen(["roslaunch", "-p", str(port), *command], cwd=tmp_path, env=env, stdout=log,
+        proc = subprocess.Popen(["roslaunch", "-p", str(port), *command], cwd=tmp, env=env, stdout=log,
                                 stderr=subprocess.STDOUT, start_new_session=True)
-    try:
-        deadline = time.monotonic() + REGISTER_S
-        while True:
-            assert proc.poll() is None, f"roslaunch exited {proc.returncode}:\n{log_path.read_text()[-3000:]}"
-            try:
-                missing = wanted - registered_nodes(master)
-            except OSError:
-                missing = {"(master not up)"}
-            if not missing:
-                break
-            assert time.monotonic() < deadline, f"not registered in {REGISTER_S} s: {missing}"
-            time.sleep(0.5)
-        time.sleep(1.0)  # past registration: the nodes' loops are running
-        tree = launch_tree(proc.pid)
-        table = proc_table()
-        sessions = {table[pid][1] for pid, _ in tree if pid in table}
-        # roslaunch, its master, rosout and every node at least
-        assert len(tree) >= len(wanted) + 2, f"expected {sorted(wanted)} and the master: {tree}"
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=EXIT_S)
+    return Running(proc, master, set(nodes) | {"/rosout"}, log_path)
+
+
+@pytest.fixture(scope="module")
+def running(display: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Dict[str, Running]]:
+    """Every launch file started at once (each on its own master), so their start-ups overlap;
+    each test then interrupts its own."""
+    launches = {name: start(name, tmp_path_factory.mktemp(name.replace(".", "_")), display) for name in LAUNCHES}
+    yield launches
+    for r in launches.values():
+        if r.proc.poll() is None:
+            os.killpg(r.proc.pid, signal.SIGKILL)
+            r.proc.wait()
+
+
+@pytest.mark.parametrize("launch", LAUNCHES)
+def test_sigint_stops_every_process_of_the_launch(launch: str, running: Dict[str, Running]) -> None:
+    r = running[launch]
+    deadline = time.monotonic() + REGISTER_S
+    while True:
+        assert r.proc.poll() is None, f"roslaunch exited {r.proc.returncode}:\n{r.log_path.read_text()[-3000:]}"
+        try:
+            missing = r.wanted - registered_nodes(r.master)
+        except OSError:
+            missing = {"(master not up)"}
+        if not missing:
+            break
+        assert time.monotonic() < deadline, f"not registered in {REGISTER_S} s: {missing}"
         time.sleep(0.5)
-        out = log_path.read_text()
-        assert "escalating to" not in out, f"a node ignored SIGINT:\n{out[-3000:]}"
-        left = survivors(tree, sessions)
-        assert left == [], f"left behind by {launch}: {left}\n{out[-2000:]}"
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    time.sleep(1.0)  # past registration: the nodes' loops are running
+    tree = launch_tree(r.proc.pid)
+    table = proc_table()
+    sessions = {table[pid][1] for pid, _ in tree if pid in table}
+    # roslaunch, its master, rosout and every node at least
+    assert len(tree) >= len(r.wanted) + 2, f"expected {sorted(r.wanted)} and the master: {tree}"
+    os.killpg(r.proc.pid, signal.SIGINT)
+    r.proc.wait(timeout=EXIT_S)
+    out = r.log_path.read_text()
+    assert "escalating to" not in out, f"a node ignored SIGINT:\n{out[-3000:]}"
+    deadline = time.monotonic() + GONE_S
+    while survivors(tree, sessions) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = survivors(tree, sessions)
+    assert left == [], f"left behind by {launch} {GONE_S} s after roslaunch exited: {left}\n{out[-2000:]}"

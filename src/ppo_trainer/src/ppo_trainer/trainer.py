@@ -98,6 +98,10 @@ class TrainerConfig:
     expected_producers: int = 1
     quota_margin: int = 32
     announce_period_s: float = 1.0
+    # Also send each weight file in policy_blob_piece messages on <prefix>BLOB, for producers
+    # that cannot read the announced path (weights_transport: blob), again every blob_period_s.
+    send_blob: bool = False
+    blob_period_s: float = 2.0
     stall_timeout_s: float = 5.0
     quota_grace_s: float = 0.5
     episode_timeout_s: float = 120.0
@@ -184,6 +188,7 @@ class Trainer:
         self.training_step = 0
         self.update_index = 0
         self.episodes_total = 0
+        self._last_row: Optional[Dict[str, Any]] = None  # updates.csv row of update_index, checkpointed with it
         self.weights_dir = os.path.join(cfg.out_dir, "weights")
         self.checkpoint_path = os.path.join(cfg.out_dir, "checkpoint.pt")
         self.log_dir = os.path.join(cfg.out_dir, "logs")
@@ -194,7 +199,7 @@ class Trainer:
         self.resumed = cfg.resume and self._resume()
         if not self.resumed and cfg.init_weights:
             self._load_init_weights(cfg.init_weights)
-        self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None)
+        self.log = TrainLog(self.log_dir, self.update_index if self.resumed else None, self._last_row)
         # A new session on every start: chunks signed for an earlier session are refused.
         self.session_id = int.from_bytes(os.urandom(8), "big") >> 1
         self.intake: Optional[ChunkIntake] = None
@@ -220,6 +225,8 @@ class Trainer:
         self._train_short = False
         self.announce: Optional[Announce] = None
         self._last_announce = -math.inf
+        self._blob: List[bytes] = []  # the current version's pieces, sealed
+        self._last_blob = -math.inf
         self._last_progress = clock()
         self._reached_at: Optional[float] = None
         self._episodes_since: List = []
@@ -250,6 +257,7 @@ class Trainer:
         self.update_index = int(state["update"])
         self.episodes_total = int(state["episodes_total"])
         self.curriculum.load_state_dict(state.get("curriculum", {"stage": 0, "recent": []}))
+        self._last_row = state.get("update_row")
         return True
 
     def save_checkpoint(self) -> None:
@@ -258,7 +266,7 @@ class Trainer:
             "update": self.update_index, "episodes_total": self.episodes_total,
             "updater": self.updater.state_dict(), "reward_scaler": self.scaler.state_dict(),
             "obs_rms": self.obs_rms.state_dict(), "curriculum": self.curriculum.state_dict(),
-            "trainer_config": self.cfg.to_dict()})
+            "trainer_config": self.cfg.to_dict(), "update_row": self._last_row})
 
     # ----- weights and announces -----
     def weight_path(self, version: int) -> str:
@@ -275,13 +283,24 @@ class Trainer:
             if kept <= self.version - self.cfg.keep_weight_files and not snapshot:
                 os.unlink(os.path.join(self.weights_dir, old))
         self.stage_of_version[self.version] = self.curriculum.stage
+        pieces = codec.split_blob(self.version, data) if self.cfg.send_blob else []
+        if self._lc_pub is not None:
+            channel = codec.blob_channel(self.cfg.channel_prefix)
+            self._blob = [codec.seal(self._key, channel, self.session_id, codec.encode_blob_piece(p)) for p in pieces]
         self.announce = Announce(version=self.version, sha256=hashlib.sha256(data).digest(), path=path,
                                  training_step=self.training_step, default_quota=self.default_quota,
-                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=0,
+                                 quotas=dict(self.quotas), blob_size=len(data), blob_pieces=len(pieces),
                                  curriculum_stage=self.curriculum.stage,
                                  goal_radius_m=self.curriculum.goal_radius_m,
                                  mover_speed_mps=self.curriculum.mover_speed_mps)
+        self._publish_blob()  # before the announce: a producer finds its pieces in when it reads it
         self._publish_announce()
+
+    def _publish_blob(self) -> None:
+        self._last_blob = self.clock()
+        channel = codec.blob_channel(self.cfg.channel_prefix)
+        for sealed in self._blob:
+            self._lc_pub.publish(channel, sealed)
 
     def _publish_announce(self) -> None:
         self._last_announce = self.clock()
@@ -425,6 +444,8 @@ class Trainer:
             self._last_progress = now
         if self.ready():
             return self.update()
+        if self._blob and now - self._last_blob >= self.cfg.blob_period_s:
+            self._publish_blob()
         if now - self._last_announce >= self.cfg.announce_period_s:
             self._publish_announce()
         return None
@@ -458,13 +479,17 @@ class Trainer:
             phase["export_s"] = time.perf_counter()
             self._export()
             phase["export_s"] = time.perf_counter() - phase["export_s"]
-        phase["checkpoint_s"] = time.perf_counter()
+        # The row goes into the checkpoint too (its checkpoint_s unknown yet, update_s without
+        # it): a kill between the two leaves a resumable run whose log has no hole.
+        row = self._update_row(stats, self.clock() - t_start, lag)
+        row.update(phase, checkpoint_s=float("nan"))
+        self._last_row = dict(row)
+        t_checkpoint = time.perf_counter()
         if self.update_index % self.cfg.checkpoint_every == 0:
             self.save_checkpoint()
-        phase["checkpoint_s"] = time.perf_counter() - phase["checkpoint_s"]
-        update_s = self.clock() - t_start
-        row = self._update_row(stats, update_s, lag)
-        row.update(phase)
+        row["checkpoint_s"] = time.perf_counter() - t_checkpoint
+        row["update_s"] = self.clock() - t_start
+        row["steps_per_s"] = stats.steps / row["update_s"] if row["update_s"] > 0 else float("nan")
         self.log.log_update(row)
         self._reached_at = None
         self._last_progress = self.clock()

@@ -40,7 +40,9 @@
     <remap from="mavros/local_position/odom" to="$(arg odom)"/>
     <remap from="mavros/setpoint_velocity/cmd_vel" to="$(arg cmd_vel)"/>
   </node>
+  <!-- $(eval) must be a whole attribute value, so the odom frame gets an arg of its own -->
+  <arg name="odom_frame" value="$(eval frame_prefix + '/odom' if frame_prefix else 'odom')"/>
   <node if="$(arg static_map_odom)" pkg="dual_memory_policy" type="static_tf.py" name="map_to_odom"
-        args="0 0 0 0 map $(eval frame_prefix + '/odom' if frame_prefix else 'odom')"/>
+        args="0 0 0 0 map $(arg odom_frame)"/>
   <param if="$(eval mav_frame != '')" name="/mavros/setpoint_velocity/mav_frame" value="$(arg mav_frame)"/>
 </launch>

@@ -143,12 +143,16 @@ def start(launch: str, tmp: Path, display: str) -> Running:
 def running(display: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Dict[str, Running]]:
     """Every launch file started at once (each on its own master), so their start-ups overlap;
     each test then interrupts its own."""
-    launches = {name: start(name, tmp_path_factory.mktemp(name.replace(".", "_")), display) for name in LAUNCHES}
-    yield launches
-    for r in launches.values():
-        if r.proc.poll() is None:
-            os.killpg(r.proc.pid, signal.SIGKILL)
-            r.proc.wait()
+    launches: Dict[str, Running] = {}
+    try:  # a launch that fails to start must not leave the ones started before it running
+        for name in LAUNCHES:
+            launches[name] = start(name, tmp_path_factory.mktemp(name.replace(".", "_")), display)
+        yield launches
+    finally:
+        for r in launches.values():
+            if r.proc.poll() is None:
+                os.killpg(r.proc.pid, signal.SIGKILL)
+                r.proc.wait()
 
 
 @pytest.mark.parametrize("launch", LAUNCHES)

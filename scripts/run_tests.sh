@@ -32,7 +32,7 @@ echo "== pytest"
 mapfile -t pytest_dirs < <(find src test -path '*test/test_*.py' -printf '%h\n' | sort -u)
 rc=5
 if [ "${#pytest_dirs[@]}" -gt 0 ]; then
-  "${PYTHON}" -m pytest -q -p no:cacheprovider "${pytest_dirs[@]}" \
+  "${PYTHON}" -m pytest -q -p no:cacheprovider --durations=12 "${pytest_dirs[@]}" \
     --junitxml="${RESULTS}/ppo_trainer/pytest.xml"
   rc=$?
 fi

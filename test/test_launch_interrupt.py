@@ -9,16 +9,19 @@ stopped on the SIGINT itself), and GONE_S after that no process of the launch ma
 every node and whatever a node started, found before the interrupt by parent links and after it
 also by the sessions they ran in (roslaunch gives every node a session of its own; a child that
 outlives its node is re-parented to init but keeps the session). rviz.launch runs on an Xvfb
-display started here (a desktop's display outlives the launch too).
+display started here (a desktop's display outlives the launch too); rviz alone may die before the
+interrupt (a warning, see died_on_their_own).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
 import time
+import warnings
 import xmlrpc.client
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +34,7 @@ SHIPPED = ROOT / "src" / "dual_memory_policy" / "weights" / "dual_gate.uavw"
 REGISTER_S = 120.0  # the trainer node imports torch first
 EXIT_S = 30.0
 GONE_S = 5.0  # a process still there this long after roslaunch exited is left behind
+THIRD_PARTY_GUIS = {"rviz"}
 URL = "udpm://239.255.76.67:7853?ttl=0&recv_buf_size=8388608"
 
 
@@ -155,6 +159,23 @@ def running(display: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[
                 r.proc.wait()
 
 
+def died_on_their_own(r: Running) -> List[str]:
+    """The nodes roslaunch saw die before the interrupt. Only rviz may: a GUI on a virtual display
+    can crash in its software OpenGL on some machines, which is not what this test is about, so
+    its death is a warning (with its log) and the rest of the launch is still checked; any other
+    node's death fails the test."""
+    out = r.log_path.read_text()
+    died = re.findall(r"\[([^][\s]+)-\d+\] process has died", out)  # behind a colour code
+    others = [name for name in died if name.rsplit("/", 1)[-1] not in THIRD_PARTY_GUIS]
+    assert not others, f"{others} died before the interrupt:\n{out[-3000:]}"
+    for name in died:
+        logs = sorted({log.resolve() for log in (r.log_path.parent / "ros_home" / "log").glob(
+            f"**/{name.replace('/', '-')}-*.log")})
+        tails = "\n".join(f"{log}:\n{log.read_text(errors='replace')[-1500:]}" for log in logs)
+        warnings.warn(f"{name} died before the interrupt:\n{out[-1500:]}\n{tails}")
+    return died
+
+
 @pytest.mark.parametrize("launch", LAUNCHES)
 def test_sigint_stops_every_process_of_the_launch(launch: str, running: Dict[str, Running]) -> None:
     r = running[launch]
@@ -173,8 +194,9 @@ def test_sigint_stops_every_process_of_the_launch(launch: str, running: Dict[str
     tree = launch_tree(r.proc.pid)
     table = proc_table()
     sessions = {table[pid][1] for pid, _ in tree if pid in table}
-    # roslaunch, its master, rosout and every node at least
-    assert len(tree) >= len(r.wanted) + 2, f"expected {sorted(r.wanted)} and the master: {tree}"
+    died = died_on_their_own(r)
+    # roslaunch, its master, rosout and every node that is still running at least
+    assert len(tree) >= len(r.wanted) + 2 - len(died), f"expected {sorted(r.wanted)} and the master: {tree}"
     os.killpg(r.proc.pid, signal.SIGINT)
     r.proc.wait(timeout=EXIT_S)
     out = r.log_path.read_text()

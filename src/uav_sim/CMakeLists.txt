@@ -38,6 +38,7 @@ add_library(uav_sim_core
   src/scene_markers.cpp
   src/episode_world.cpp
   src/ray_lidar.cpp
+  src/slot_counter.cpp
 )
 target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${ODE_INCLUDE_DIRS})
 target_link_libraries(uav_sim_core PUBLIC ${ODE_LIBRARIES})
@@ -61,6 +62,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_scene_markers.cpp
     test/test_episode_world.cpp
     test/test_ray_lidar.cpp
+    test/test_slot_counter.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)

@@ -3,6 +3,7 @@
 #include "vehicle_viz.hpp"
 
 #include <rosgraph_msgs/Clock.h>
+#include <std_msgs/UInt64.h>
 
 #include <algorithm>
 #include <chrono>
@@ -110,7 +111,8 @@ struct SimRos::Vehicle {
 SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     : params_(readNodeParams(pnh)),
       config_(readSimConfig(pnh)),
-      period_ns_(std::llround(1e9 / config_.control_rate_hz)) {
+      period_ns_(std::llround(1e9 / config_.control_rate_hz)),
+      slots_(period_ns_) {
   for (const std::string& name : unknownParams(pnh)) {
     ROS_WARN("uav_sim: unknown parameter %s/%s ignored", pnh.getNamespace().c_str(), name.c_str());
   }
@@ -198,6 +200,8 @@ SimRos::SimRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     republish_timer_ = nh.createWallTimer(ros::WallDuration(kRepublishPeriod_s), &SimRos::onRepublish, this);
   } else {
     for (auto& v : vehicles_) v->pending_publish = true;
+    overruns_pub_ = ros::NodeHandle(pnh).advertise<std_msgs::UInt64>("realtime_overruns", 1, true);
+    publishOverruns();
     tick_timer_ = nh.createSteadyTimer(ros::WallDuration(1.0 / config_.control_rate_hz),
                                        &SimRos::onRealtimeTick, this);
   }
@@ -346,7 +350,7 @@ void SimRos::warnIfHolding(Vehicle& v) {
   v.was_holding = holding;
 }
 
-void SimRos::onRealtimeTick(const ros::SteadyTimerEvent&) {
+void SimRos::onRealtimeTick(const ros::SteadyTimerEvent& event) {
   latest_stamp_ = ros::Time::now();
   for (auto& vp : vehicles_) {
     Vehicle& v = *vp;
@@ -359,6 +363,17 @@ void SimRos::onRealtimeTick(const ros::SteadyTimerEvent&) {
     fillMessages(v, latest_stamp_);
     publishMessages(v, fresh);
   }
+  // The slot ends when every vehicle's observation is out; what the policies do after is theirs.
+  slots_.tick(static_cast<int64_t>(event.current_expected.toNSec()),
+              static_cast<int64_t>(ros::SteadyTime::now().toNSec()));
+  if (slots_.overruns() != overruns_published_) publishOverruns();
+}
+
+void SimRos::publishOverruns() {
+  std_msgs::UInt64 msg;
+  msg.data = slots_.overruns();
+  overruns_pub_.publish(msg);
+  overruns_published_ = msg.data;
 }
 
 void SimRos::onSetpointStamped(Vehicle& v, const geometry_msgs::TwistStamped::ConstPtr& msg) {
@@ -485,6 +500,11 @@ void SimRos::logCounters(const char* when) const {
              static_cast<unsigned long long>(v->sim->rejectedSetpoints()),
              static_cast<unsigned long long>(c.holds), v->sim->time_s(), vizCost(c).c_str());
   }
+  if (params_.mode != SimMode::kRealtime) return;
+  ROS_INFO("uav_sim %s: %llu realtime control periods, %llu overruns (%llu ticks late, %llu periods skipped)",
+           when, static_cast<unsigned long long>(slots_.ticks() + slots_.skipped()),
+           static_cast<unsigned long long>(slots_.overruns()), static_cast<unsigned long long>(slots_.late()),
+           static_cast<unsigned long long>(slots_.skipped()));
 }
 
 }  // namespace uav_sim

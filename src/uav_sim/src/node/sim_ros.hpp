@@ -9,6 +9,7 @@
 #include "sim_reconfigure.hpp"
 #include "uav_sim/episode_schedule.hpp"
 #include "uav_sim/simulator.hpp"
+#include "uav_sim/slot_counter.hpp"
 
 #include <geometry_msgs/Twist.h>
 #include <geometry_msgs/TwistStamped.h>
@@ -71,6 +72,7 @@ class SimRos {
   ros::Time clockStamp() const;
 
   void onRealtimeTick(const ros::SteadyTimerEvent& event);
+  void publishOverruns();
   void onSetpointStamped(Vehicle& v, const geometry_msgs::TwistStamped::ConstPtr& msg);
   void onSetpointUnstamped(Vehicle& v, const geometry_msgs::Twist::ConstPtr& msg);
   bool onResetEpisode(Vehicle& v, uav_nav_msgs::ResetEpisode::Request& req,
@@ -86,8 +88,11 @@ class SimRos {
   int64_t period_ns_;
   int64_t clock_ns_ = 0;
   ros::Time latest_stamp_;  // stamp of the observations last published
+  // Realtime: control periods that missed their slot, on ~realtime_overruns (latched, on change).
+  SlotCounter slots_;
+  uint64_t overruns_published_ = 0;
 
-  ros::Publisher clock_pub_;
+  ros::Publisher clock_pub_, overruns_pub_;
   ros::SteadyTimer tick_timer_;
   ros::WallTimer republish_timer_, status_timer_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;

@@ -204,5 +204,6 @@ if(CATKIN_ENABLE_TESTING)
     ../../test/check_policy_lockstep.py
     ../../test/check_policy_reconfigure.py
     ../../test/check_vehicle.py
+    ../../test/check_fleet.py
     DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

@@ -39,6 +39,7 @@ def launch_args(name: str, tmp: Path) -> List[str]:
     here until it is given its own)."""
     args: Dict[str, List[str]] = {
         "eval.launch": [f"weights:={SHIPPED}", f"csv:={tmp / 'rows.csv'}", "episodes:=1000"],
+        "fleet.launch": ["n:=2"],
         "fly.launch": ["episodes:=0"],
         "fly_policy.launch": ["episodes:=0"],
         "policy.launch": [f"weights:={SHIPPED}"],

@@ -22,6 +22,9 @@ l2="$(lscpu | sed -nE 's/^L2 cache: +//p' | head -1)"
 run "${DEVEL}/lib/uav_sim/bench_sim_headless"
 echo "== lockstep through ROS topics"
 bash "${ROOT}/src/uav_sim/bench/bench_lockstep.sh" 2>&1 | tee -a "${LOG}"
+# Not pinned: the simulator and the eight policy nodes share both cores.
+echo "== fleet: 8 vehicles and 8 policy nodes in real time for 60 s (launch/fleet.launch)"
+"${PYTHON}" "${ROOT}/scripts/bench_fleet.py" --vehicles 8 --seconds 60 2>&1 | tee -a "${LOG}"
 run "${DEVEL}/lib/dual_memory_policy/bench_policy"
 run "${PYTHON}" "${ROOT}/src/ppo_trainer/bench/bench_policy_torch.py"
 

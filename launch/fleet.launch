@@ -23,6 +23,8 @@
   <arg name="bag" default="$(dirname)/../runs/bags/fleet"/>
   <arg name="output" default="screen"/>
 
+  <!-- n < 1 stops roslaunch with "arg 'n_must_be_at_least_1' is not defined" (it has no assert) -->
+  <arg if="$(eval int(n) &lt; 1)" name="refused" value="$(arg n_must_be_at_least_1)"/>
   <!-- "[uav0, uav1, ...]"; roslaunch takes $(eval) only as a whole attribute value -->
   <arg name="vehicles" value="$(eval '[' + ', '.join(['uav%d' % k for k in range(int(n))]) + ']')"/>
 

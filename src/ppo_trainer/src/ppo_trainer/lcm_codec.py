@@ -331,6 +331,18 @@ class Announce:
         return self.quotas.get(producer_id, self.default_quota)
 
 
+def _decode_lcm(cls, payload: bytes):
+    """payload decoded by the generated LCM class cls, its schema checked (PayloadError if not)."""
+    name = cls.__name__
+    try:
+        m = cls.decode(payload)
+    except Exception as e:
+        raise PayloadError(f"{name} does not decode: {e}") from e
+    if m.schema_version != SCHEMA_VERSION:
+        raise PayloadError(f"{name} schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    return m
+
+
 def encode_announce(a: Announce) -> bytes:
     if len(a.sha256) != 32:
         raise ValueError(f"sha256 must be 32 bytes, got {len(a.sha256)}")
@@ -354,12 +366,7 @@ def encode_announce(a: Announce) -> bytes:
 
 
 def decode_announce(payload: bytes) -> Announce:
-    try:
-        m = policy_announce.decode(payload)
-    except Exception as e:
-        raise PayloadError(f"policy_announce does not decode: {e}") from e
-    if m.schema_version != SCHEMA_VERSION:
-        raise PayloadError(f"policy_announce schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    m = _decode_lcm(policy_announce, payload)
     if m.n_quotas < 0 or len(m.producer_ids) != m.n_quotas or len(m.sha256) != 32:
         raise PayloadError("policy_announce: inconsistent lengths")
     return Announce(version=m.version, sha256=bytes(m.sha256), path=m.path,
@@ -393,12 +400,7 @@ def encode_status(st: Status) -> bytes:
 
 
 def decode_status(payload: bytes) -> Status:
-    try:
-        m = producer_status.decode(payload)
-    except Exception as e:
-        raise PayloadError(f"producer_status does not decode: {e}") from e
-    if m.schema_version != SCHEMA_VERSION:
-        raise PayloadError(f"producer_status schema {m.schema_version}, expected {SCHEMA_VERSION}")
+    m = _decode_lcm(producer_status, payload)
     if m.policy_version < 0 or m.steps < 0 or m.last_sequence < -1:
         raise PayloadError(f"producer_status: version {m.policy_version}, steps {m.steps}, "
                            f"last_sequence {m.last_sequence} out of range")
@@ -439,11 +441,8 @@ def encode_blob_piece(p: BlobPiece) -> bytes:
 
 
 def decode_blob_piece(payload: bytes) -> BlobPiece:
-    try:
-        m = policy_blob_piece.decode(payload)
-    except Exception as e:
-        raise PayloadError(f"policy_blob_piece does not decode: {e}") from e
-    if m.schema_version != SCHEMA_VERSION or not 0 <= m.index < m.count or not 0 < m.length <= BLOB_PIECE_BYTES \
+    m = _decode_lcm(policy_blob_piece, payload)
+    if not 0 <= m.index < m.count or not 0 < m.length <= BLOB_PIECE_BYTES \
             or len(m.data) != m.length:  # the lcm module reads a truncated array short, silently
         raise PayloadError(f"policy_blob_piece: schema {m.schema_version}, piece {m.index} of {m.count}, "
                            f"{m.length} bytes")

@@ -89,6 +89,8 @@ reward:                 # DESIGN 4.4
   lateral_cost: 0.0             # per control step and metre of |y - y_goal|, in the progress term
   goal_shaping_coeff: 0.0       # near-goal potential c exp(-(d/w)^2), its difference in the progress term
   goal_shaping_width_m: 0.5     # w of that potential
+  clearance_cost: 0.0           # per control step and metre the nearest lidar return is inside clearance_m, in the collision term
+  clearance_m: 1.0              # from the lidar's centre (collision radius 0.3 m)
   crash_contact_s: 0.5
   crash_tilt_rad: 1.0471975511965976       # 60 deg
   t_max_steps: 600

@@ -3,6 +3,7 @@
 // LCM chunk does).
 #include "uav_sim/reward.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace uav_sim {
@@ -28,6 +29,7 @@ RewardTerms computeReward(const RewardParams& p, const RewardInputs& in) {
     r.goal = p.crash_penalty;
   }
   r.collision = in.collided ? p.collision_penalty : 0.0;
+  r.collision -= p.clearance_cost * std::max(0.0, p.clearance_m - in.nearest_return_m);
   r.stability = -p.stability_coeff * (in.roll_rad * in.roll_rad + in.pitch_rad * in.pitch_rad);
   r.smoothness = -p.smoothness_coeff * (in.velocity_world_mps - in.prev_velocity_world_mps).norm();
   if (p.progress_mode == 1) {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -58,6 +59,12 @@ struct Simulator::Impl {
     }
     if (!(c.reward.goal_shaping_width_m > 0.0) || !std::isfinite(c.reward.goal_shaping_width_m)) {
       throw std::invalid_argument("reward.goal_shaping_width_m must be finite and > 0");
+    }
+    if (!(c.reward.clearance_cost >= 0.0) || !std::isfinite(c.reward.clearance_cost)) {
+      throw std::invalid_argument("reward.clearance_cost must be finite and >= 0");
+    }
+    if (!(c.reward.clearance_m > 0.0) || !std::isfinite(c.reward.clearance_m)) {
+      throw std::invalid_argument("reward.clearance_m must be finite and > 0");
     }
     if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
       throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
@@ -232,6 +239,7 @@ struct Simulator::Impl {
     ri.goal_distance_m = progressDistance(rp, kin.position_m - episode.goal_m);
     ri.altitude_error_m = std::abs(kin.position_m.z() - episode.goal_m.z());
     ri.lateral_error_m = std::abs(kin.position_m.y() - episode.goal_m.y());
+    ri.nearest_return_m = *std::min_element(true_ranges.begin(), true_ranges.end());
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
     ri.velocity_world_mps = kin.velocity_world_mps;

@@ -186,5 +186,30 @@ TEST(Contact, AMovingObstacleHittingAHoveringVehicleIsACollisionThatPushesItAtTh
   EXPECT_NEAR(pushed_speed, 1.0, 0.15);   // the vehicle is carried along at the mover's speed
 }
 
+TEST(Contact, ClearanceCostFollowsTheNearestReturnUpToTheContact) {
+  SimConfig config;
+  config.reward.clearance_cost = 3.0;
+  config.reward.clearance_m = 1.5;
+  Simulator sim(config);
+  sim.reset(emptyCorridor(Eigen::Vector3d(5.0, 0.0, 1.5)), 34);
+  double max_cost = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    sim.setSetpoint(Setpoint{0.0, 0.5, 0.0, 0.0});  // drift towards the wall at y = 2 m
+    const StepInfo& info = sim.step();
+    if (info.in_contact) break;
+    // The nearest return is the wall, 2 - y away (the ring tilts by a few degrees at most).
+    const double expected = 3.0 * std::max(0.0, 1.5 - (2.0 - sim.state().position_m.y()));
+    ASSERT_NEAR(-info.reward.collision, expected, 0.02) << "step " << k;
+    max_cost = std::max(max_cost, expected);
+  }
+  EXPECT_GT(max_cost, 3.0 * (1.5 - 0.4));  // it got within 0.4 m of the wall, so the cost was exercised
+
+  config.reward.clearance_cost = -1.0;
+  EXPECT_THROW(Simulator bad(config), std::invalid_argument);
+  config.reward.clearance_cost = 1.0;
+  config.reward.clearance_m = 0.0;
+  EXPECT_THROW(Simulator bad(config), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace uav_sim

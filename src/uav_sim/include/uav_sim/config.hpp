@@ -118,6 +118,12 @@ struct RewardParams {
   // (docs/training.md); this pays c for that last stretch and telescopes like the linear term.
   double goal_shaping_coeff = 0.0;
   double goal_shaping_width_m = 0.5;
+  // A cost per control step and metre by which the nearest lidar return (true range, any
+  // beam) is inside clearance_m, charged in the collision term. The -200 of a contact event
+  // says nothing until the contact; this says "too close" on every step before it, from what
+  // the policy itself sees, so keeping clear of an obstacle pays on any layout (docs/training.md).
+  double clearance_cost = 0.0;
+  double clearance_m = 1.0;  // from the lidar's centre; the vehicle's collision radius is 0.3 m
   double crash_contact_s = 0.5;        // continuous contact this long -> crash
   double crash_tilt_rad = 60.0 * M_PI / 180.0;
   uint32_t t_max_steps = 600;

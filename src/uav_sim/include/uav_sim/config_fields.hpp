@@ -84,6 +84,8 @@ void forEachConfigField(SimConfig& c, Visitor&& visit) {
   visit("reward/lateral_cost", r.lateral_cost);
   visit("reward/goal_shaping_coeff", r.goal_shaping_coeff);
   visit("reward/goal_shaping_width_m", r.goal_shaping_width_m);
+  visit("reward/clearance_cost", r.clearance_cost);
+  visit("reward/clearance_m", r.clearance_m);
   visit("reward/crash_contact_s", r.crash_contact_s);
   visit("reward/crash_tilt_rad", r.crash_tilt_rad);
   visit("reward/t_max_steps", r.t_max_steps);

@@ -14,17 +14,25 @@ catkin_make -C catkin_ws --source src -DPYTHON_EXECUTABLE="${PYTHON}" -j"$(nproc
   > "${ROOT}/catkin_ws/build/run_tests.log" 2>&1 || status=1
 grep -E '^\[ *(RUN|OK|FAILED|PASSED) *\]|^\[ROSTEST\]|FAILURE|ERROR' "${ROOT}/catkin_ws/build/run_tests.log" | tail -200
 
+echo "   (${SECONDS} s so far)"
 echo "== integration rostests (test/)"
 shopt -s nullglob
 for t in "${ROOT}"/test/*.test; do
   name="$(basename "${t}" .test)"
-  echo "-- rostest ${name}"
+  started=${SECONDS}
   # test/ is in no package, so rostest is told a name and directory for its results.
-  rostest --package=integration --pkgdir="${ROOT}/test" \
-    --results-filename="integration_${name}.xml" --results-base-dir="${RESULTS}/integration" "${t}" \
-    > "${RESULTS}/integration/${name}.log" 2>&1 || { status=1; tail -40 "${RESULTS}/integration/${name}.log"; }
+  if rostest --package=integration --pkgdir="${ROOT}/test" \
+      --results-filename="integration_${name}.xml" --results-base-dir="${RESULTS}/integration" "${t}" \
+      > "${RESULTS}/integration/${name}.log" 2>&1; then
+    echo "-- rostest ${name}: $((SECONDS - started)) s"
+  else
+    status=1
+    echo "-- rostest ${name}: FAILED after $((SECONDS - started)) s; its log's tail:"
+    tail -40 "${RESULTS}/integration/${name}.log"
+  fi
 done
 
+echo "   (${SECONDS} s so far)"
 echo "== pytest"
 # Python tests live beside each package's gtests as test_*.py (rostest nodes are named otherwise),
 # and the cross-package ones in test/; their basenames must be unique (pytest's default prepend
@@ -38,6 +46,7 @@ if [ "${#pytest_dirs[@]}" -gt 0 ]; then
 fi
 if [ "${rc}" -ne 0 ] && [ "${rc}" -ne 5 ]; then status=1; fi
 
+echo "   (${SECONDS} s so far)"
 echo "== summary"
 summary="$(catkin_test_results --all "${RESULTS}" 2>&1)" || status=1
 echo "${summary}" | grep -vE '^$' | tail -30

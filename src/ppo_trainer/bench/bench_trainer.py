@@ -75,7 +75,9 @@ def bench_update(variant: str, repeats: int) -> Dict[Tuple[str, int], float]:
     model, segments = realistic_segments(variant)
     layouts = {"packed, context per minibatch": PPOConfig(),
                "unpacked, context per minibatch": PPOConfig(pack_sequences=False),
-               "packed, context per update": PPOConfig(context_refresh="update")}
+               "packed, context per update": PPOConfig(context_refresh="update"),
+               # 2,048 steps per gradient step: the per-step cost at probe AI's minibatch size
+               "packed, 16 x 128 minibatches": PPOConfig(seqs_per_minibatch=16)}
     batches = {label: build_batch(segments, model, None, cfg) for label, cfg in layouts.items()}
     runs = [(label, n) for label in layouts for n in THREADS]
     times: Dict[Tuple[str, int], List[float]] = {run: [] for run in runs}
@@ -271,6 +273,9 @@ def main() -> int:
     bench("trainer.update.speedup_2_threads", rates[paper, 2] / rates[paper, 1], "ratio")
     bench("trainer.update.unpacked_samples_per_s", rates["unpacked, context per minibatch", threads], "steps/s")
     bench("trainer.update.context_per_update_samples_per_s", rates["packed, context per update", threads], "steps/s")
+    big = rates["packed, 16 x 128 minibatches", threads]
+    bench("trainer.update.minibatch_2048_samples_per_s", big, "steps/s")
+    bench("trainer.update.minibatch_2048_speedup", big / rates[paper, threads], "ratio")
     cycle = bench_cycle(args.variant, args.repeats)
     bench("trainer.update.cycle_s", cycle["cycle_s"], "s")
     for k in CYCLE_PHASES + ("checkpoint_s",) + EPOCH_PARTS:

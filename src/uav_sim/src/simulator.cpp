@@ -17,6 +17,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace uav_sim {
 namespace {
@@ -42,32 +43,24 @@ struct Simulator::Impl {
       throw std::invalid_argument(
           "reward.progress_mode must be 0 (distance), 1 (potential) or 2 (corridor distance)");
     }
-    if (!(c.reward.progress_lateral_weight >= 0.0) || !std::isfinite(c.reward.progress_lateral_weight)) {
-      throw std::invalid_argument("reward.progress_lateral_weight must be finite and >= 0");
+    // Reward weights are costs (>= 0); widths and the goal radius are lengths (> 0).
+    using Named = std::pair<const char*, double>;
+    for (const auto& [name, value] : {Named{"progress_lateral_weight", c.reward.progress_lateral_weight},
+                                      {"progress_time_cost", c.reward.progress_time_cost},
+                                      {"altitude_cost", c.reward.altitude_cost},
+                                      {"lateral_cost", c.reward.lateral_cost},
+                                      {"goal_shaping_coeff", c.reward.goal_shaping_coeff},
+                                      {"clearance_cost", c.reward.clearance_cost}}) {
+      if (!(value >= 0.0) || !std::isfinite(value)) {
+        throw std::invalid_argument(std::string("reward.") + name + " must be finite and >= 0");
+      }
     }
-    if (!(c.reward.progress_time_cost >= 0.0) || !std::isfinite(c.reward.progress_time_cost)) {
-      throw std::invalid_argument("reward.progress_time_cost must be finite and >= 0");
-    }
-    if (!(c.reward.altitude_cost >= 0.0) || !std::isfinite(c.reward.altitude_cost)) {
-      throw std::invalid_argument("reward.altitude_cost must be finite and >= 0");
-    }
-    if (!(c.reward.lateral_cost >= 0.0) || !std::isfinite(c.reward.lateral_cost)) {
-      throw std::invalid_argument("reward.lateral_cost must be finite and >= 0");
-    }
-    if (!(c.reward.goal_shaping_coeff >= 0.0) || !std::isfinite(c.reward.goal_shaping_coeff)) {
-      throw std::invalid_argument("reward.goal_shaping_coeff must be finite and >= 0");
-    }
-    if (!(c.reward.goal_shaping_width_m > 0.0) || !std::isfinite(c.reward.goal_shaping_width_m)) {
-      throw std::invalid_argument("reward.goal_shaping_width_m must be finite and > 0");
-    }
-    if (!(c.reward.clearance_cost >= 0.0) || !std::isfinite(c.reward.clearance_cost)) {
-      throw std::invalid_argument("reward.clearance_cost must be finite and >= 0");
-    }
-    if (!(c.reward.clearance_m > 0.0) || !std::isfinite(c.reward.clearance_m)) {
-      throw std::invalid_argument("reward.clearance_m must be finite and > 0");
-    }
-    if (!(c.reward.goal_radius_m > 0.0) || !std::isfinite(c.reward.goal_radius_m)) {
-      throw std::invalid_argument("reward.goal_radius_m must be finite and > 0");
+    for (const auto& [name, value] : {Named{"goal_shaping_width_m", c.reward.goal_shaping_width_m},
+                                      {"clearance_m", c.reward.clearance_m},
+                                      {"goal_radius_m", c.reward.goal_radius_m}}) {
+      if (!(value > 0.0) || !std::isfinite(value)) {
+        throw std::invalid_argument(std::string("reward.") + name + " must be finite and > 0");
+      }
     }
     validateEndpointOptions(c.world);
     next_world = episodeWorldParams(c);
@@ -239,7 +232,9 @@ struct Simulator::Impl {
     ri.goal_distance_m = progressDistance(rp, kin.position_m - episode.goal_m);
     ri.altitude_error_m = std::abs(kin.position_m.z() - episode.goal_m.z());
     ri.lateral_error_m = std::abs(kin.position_m.y() - episode.goal_m.y());
-    ri.nearest_return_m = *std::min_element(true_ranges.begin(), true_ranges.end());
+    if (rp.clearance_cost > 0.0) {  // off (the default): no pass over the beams per step
+      ri.nearest_return_m = *std::min_element(true_ranges.begin(), true_ranges.end());
+    }
     ri.roll_rad = std::atan2(r(2, 1), r(2, 2));
     ri.pitch_rad = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
     ri.velocity_world_mps = kin.velocity_world_mps;

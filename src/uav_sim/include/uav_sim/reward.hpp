@@ -15,7 +15,8 @@ struct RewardInputs {
   double goal_distance_m = 0.0;        // d_t
   double altitude_error_m = 0.0;       // |z_t - z_goal|
   double lateral_error_m = 0.0;        // |y_t - y_goal|
-  double nearest_return_m = std::numeric_limits<double>::infinity();  // the scan's shortest true range (+inf: nothing hit)
+  // The scan's shortest true range (+inf: nothing hit, or the clearance cost is off).
+  double nearest_return_m = std::numeric_limits<double>::infinity();
   double roll_rad = 0.0;
   double pitch_rad = 0.0;
   Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();       // v_t

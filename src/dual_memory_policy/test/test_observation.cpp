@@ -1,5 +1,6 @@
-// The 371-float observation (v2) from known geometry: scan handling and resampling, the
-// base_stabilized velocity and goal, the gravity vector of a yawed/tilted vehicle, altitude.
+// The 371-float observation (v3 and v4) from known geometry: scan handling and resampling, each
+// version's lidar encoding, the base_stabilized velocity and goal, the gravity vector of a
+// yawed/tilted vehicle, altitude.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -46,7 +47,7 @@ void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const E
   EXPECT_NEAR(obs[370], altitude_m / 5.0, 1e-6) << "altitude";
 }
 
-TEST(Observation, test_scan_special_values_and_scaling_of_level_vehicle) {
+TEST(Observation, test_scan_special_values_and_v3_scaling_of_level_vehicle) {
   std::vector<float> ranges(360, 2.5f);
   ranges[0] = kInf;                                         // no return
   ranges[1] = -kInf;                                        // under range_min (REP-117)
@@ -58,7 +59,7 @@ TEST(Observation, test_scan_special_values_and_scaling_of_level_vehicle) {
   dmp::VehicleView vehicle;
   vehicle.linear_velocity_body_mps = {1.5, -0.5, 0.2};
   dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, {30.0, 15.0, 3.0}, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, {30.0, 15.0, 3.0}, kLimits, 3, obs);
   EXPECT_EQ(obs[0], 1.0f);
   EXPECT_EQ(obs[1], 0.0f);
   EXPECT_EQ(obs[2], 1.0f);
@@ -68,6 +69,38 @@ TEST(Observation, test_scan_special_values_and_scaling_of_level_vehicle) {
   EXPECT_FLOAT_EQ(obs[6], 0.012f);
   for (int i = 7; i < 360; ++i) EXPECT_FLOAT_EQ(obs[i], 0.5f) << "beam " << i;
   expectTail(obs, {0.5, -0.5, 0.2}, {0, 0, -1}, {30.0, 15.0, 3.0}, 0.0);  // 33.7 m: clipped to 1
+}
+
+TEST(Observation, test_v4_lidar_is_log_range_from_0_25_to_5_m) {
+  const auto v4 = [](double r) { return std::log(r / 0.25) / std::log(20.0); };
+  std::vector<float> ranges(360, 2.5f);
+  ranges[0] = kInf;                                     // no return
+  ranges[1] = -kInf;                                    // under range_min
+  ranges[2] = std::numeric_limits<float>::quiet_NaN();  // invalid
+  ranges[3] = 0.03f;                                    // below range_min 0.06
+  ranges[4] = 7.0f;                                     // beyond range_max 5
+  ranges[5] = 5.0f;
+  ranges[6] = 0.2f;                                     // inside the vehicle's reach: 0
+  ranges[7] = 0.3f;                                     // about contact
+  ranges[8] = 0.6f;
+  dmp::Observation obs;
+  dmp::buildObservation(standardScan(ranges), dmp::VehicleView{}, {30.0, 0.0, 0.0}, kLimits, 4, obs);
+  EXPECT_EQ(obs[0], 1.0f);
+  EXPECT_EQ(obs[1], 0.0f);
+  EXPECT_EQ(obs[2], 1.0f);
+  EXPECT_EQ(obs[3], 0.0f);
+  EXPECT_EQ(obs[4], 1.0f);
+  EXPECT_FLOAT_EQ(obs[5], 1.0f);
+  EXPECT_EQ(obs[6], 0.0f);
+  EXPECT_NEAR(obs[7], v4(0.3), 1e-6);
+  EXPECT_NEAR(obs[8], v4(0.6), 1e-6);
+  EXPECT_GT(obs[8] - obs[7], 0.2f);  // the near field v3 squeezed into 0.06
+  for (int i = 9; i < 360; ++i) EXPECT_NEAR(obs[i], v4(2.5), 1e-6) << "beam " << i;
+  // Monotonic in range, as v3 is.
+  for (float r = 0.25f; r < 5.0f; r += 0.05f) {
+    EXPECT_LT(dmp::lidarInput(r, 4), dmp::lidarInput(r + 0.05f, 4)) << r;
+    EXPECT_FLOAT_EQ(dmp::lidarInput(r, 3), r / 5.0f) << r;
+  }
 }
 
 TEST(Observation, test_standard_layout_maps_each_beam_to_its_own_bin) {
@@ -122,7 +155,7 @@ TEST(Observation, test_270_degree_scan_leaves_rear_bins_without_return) {
   scan.angle_increment_rad = 0.25 * kDeg;
   scan.range_max_m = 30.0;
   dmp::Observation obs;
-  dmp::buildObservation(scan, dmp::VehicleView{}, dmp::Vector3{}, kLimits, obs);
+  dmp::buildObservation(scan, dmp::VehicleView{}, dmp::Vector3{}, kLimits, 3, obs);
   for (int k = 0; k < 360; ++k) {
     const bool in_view = k >= 45 && k <= 315;
     const float expected = k == 180 ? 0.2f : (in_view ? 0.4f : 1.0f);
@@ -137,7 +170,7 @@ TEST(Observation, test_yawed_vehicle_sees_goal_and_velocity_in_base_stabilized) 
   vehicle.linear_velocity_body_mps = {1.5, 0.0, 0.0};
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, {2.0, 13.0, 1.0}, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, {2.0, 13.0, 1.0}, kLimits, dmp::kObsVersion, obs);
   // Goal 12 m along odom +y is 12 m straight ahead; forward flight stays forward.
   expectTail(obs, {0.5, 0.0, 0.0}, {0, 0, -1}, {12.0, 0.0, 0.0}, 1.0);
 }
@@ -149,7 +182,7 @@ TEST(Observation, test_pitched_vehicle_reports_gravity_in_body_and_level_velocit
   vehicle.linear_velocity_body_mps = {1.0, 0.0, 0.0};
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, {3.0, 0.0, 0.0}, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, {3.0, 0.0, 0.0}, kLimits, dmp::kObsVersion, obs);
   // Body x points forward and down: in base_stabilized that is (cos, 0, -sin).
   expectTail(obs, {std::cos(pitch) / 3.0, 0.0, -std::sin(pitch)},
              {std::sin(pitch), 0.0, -std::cos(pitch)}, {3.0, 0.0, 0.0}, 0.0);
@@ -166,7 +199,7 @@ TEST(Observation, test_yawed_and_rolled_vehicle_keeps_goal_frame_yaw_only) {
       Eigen::Vector3d(10.0, -2.0, 1.0) + Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * goal_in_stab;
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, goal, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, goal, kLimits, dmp::kObsVersion, obs);
   // Roll does not turn the goal vector; body +y (left, rolled) is (0, cos, sin) when level.
   expectTail(obs, {0.0, std::cos(roll), std::sin(roll)}, {0.0, -std::sin(roll), -std::cos(roll)},
              goal_in_stab, 1.0);
@@ -179,14 +212,14 @@ TEST(Observation, test_goal_offset_is_clipped_per_axis_and_altitude_is_odom_z) {
   std::vector<float> ranges(360, 2.5f);
   dmp::Observation obs;
   // 40 m ahead, 3 m left, 0.5 m down: x and y clip, z reads -0.25.
-  dmp::buildObservation(standardScan(ranges), vehicle, {41.5, 3.2, 1.0}, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, {41.5, 3.2, 1.0}, kLimits, dmp::kObsVersion, obs);
   EXPECT_EQ(obs[366], 1.0f);
   EXPECT_EQ(obs[367], 1.0f);
   EXPECT_NEAR(obs[368], -0.25, 1e-6);
   EXPECT_NEAR(obs[369], 1.0, 1e-7);  // the distance clips at 30 m
   EXPECT_NEAR(obs[370], 0.3, 1e-7);
   // A 0.5 mm error is a 0.5 mm / 2 m input, not a direction (v2's unit vector had none there).
-  dmp::buildObservation(standardScan(ranges), vehicle, {1.5, 0.2, 1.5005}, kLimits, obs);
+  dmp::buildObservation(standardScan(ranges), vehicle, {1.5, 0.2, 1.5005}, kLimits, dmp::kObsVersion, obs);
   EXPECT_NEAR(obs[368], 0.0005 / 2.0, 1e-8);
   EXPECT_NEAR(obs[369], 0.0005 / 30.0, 1e-8);
 }

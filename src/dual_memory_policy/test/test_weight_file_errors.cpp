@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/weight_file.hpp"
 
 namespace dmp = dual_memory_policy;
@@ -238,10 +240,30 @@ TEST_F(WeightFileErrors, test_observation_size_other_than_371_is_refused) {
 }
 
 TEST_F(WeightFileErrors, test_other_observation_version_is_refused_naming_both) {
-  header_["obs_version"] = 2;  // the unit goal vector of the previous layout
-  expectRefused(withHeader(good_, header_), {"observation version 2, this build reads version 3"});
+  header_["obs_version"] = 2;  // the unit goal vector of the older layout
+  expectRefused(withHeader(good_, header_), {"observation version 2, this build reads versions 3 to 4"});
+  header_["obs_version"] = 5;  // a newer build's file
+  expectRefused(withHeader(good_, header_), {"observation version 5, this build reads versions 3 to 4"});
   header_.erase("obs_version");  // a file from before the layout was versioned
-  expectRefused(withHeader(good_, header_), {"observation version 1, this build reads version 3"});
+  expectRefused(withHeader(good_, header_), {"observation version 1, this build reads versions 3 to 4"});
+}
+
+TEST_F(WeightFileErrors, test_versions_3_and_4_load_and_name_their_encoding) {
+  for (const int version : {3, 4}) {
+    header_["obs_version"] = version;
+    EXPECT_EQ(dmp::WeightFile::fromBytes(withHeader(good_, header_)).config().obs_version, version);
+  }
+  // A swap between versions starts a fresh memory: the kept observations are in the old encoding.
+  header_["obs_version"] = dmp::kOldestObsVersion;
+  dmp::Policy current(dmp::WeightFile::fromBytes(good_));
+  dmp::Policy older(dmp::WeightFile::fromBytes(withHeader(good_, header_)));
+  dmp::Policy same(dmp::WeightFile::fromBytes(good_));
+  const std::array<float, dmp::kObsDim> obs{};
+  for (int t = 0; t < 5; ++t) current.step(obs);
+  EXPECT_FALSE(older.continueFrom(current));
+  EXPECT_EQ(older.stepIndex(), 0);
+  EXPECT_TRUE(same.continueFrom(current));
+  EXPECT_EQ(same.stepIndex(), 5);
 }
 
 TEST_F(WeightFileErrors, test_lax_reference_tolerance_is_refused) {

@@ -9,6 +9,7 @@ import pytest
 from chunk_factory import make_chunk
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.trainer import Trainer, TrainerConfig
+from ppo_trainer.weights import read_weight_file
 
 
 class Clock:
@@ -252,3 +253,8 @@ def test_init_weights_start_a_fresh_run_from_a_weight_file_and_a_foreign_model_i
     with pytest.raises(ValueError, match="differs"):
         Trainer(TrainerConfig(variant="lstm", out_dir=str(tmp_path / "c"), progress_bar=False, resume=False,
                               init_weights=path), use_lcm=False, clock=Clock())
+    # A file of the older lidar encoding is named, with the config key that fine-tunes it.
+    with pytest.raises(ValueError, match="observation version 4, the trainer's obs_version is 3"):
+        make_trainer(tmp_path / "d", Clock(), init_weights=path, obs_version=3)
+    older = make_trainer(tmp_path / "older", Clock(), obs_version=3)
+    assert read_weight_file(older.weight_path(0)).header["obs_version"] == 3

@@ -319,15 +319,27 @@ def test_sequence_form_reference_equals_the_stream_and_passes_the_reader(tmp_pat
         encode_weight_file(model, reference_form="fast")
 
 
+def test_files_name_their_observation_version_and_the_shipped_v3_file_still_reads(tmp_path, dual_file):
+    header, _ = split(dual_file[1])
+    assert header["obs_version"] == 4  # new models: the log-range lidar
+    path = str(tmp_path / "v3.uavw")
+    write_weight_file(path, PolicyNet(PolicyConfig(obs_version=3)), reference_seed=1)
+    assert read_weight_file(path).to_model().config.obs_version == 3
+    shipped = os.path.join(os.path.dirname(__file__), "..", "..", "dual_memory_policy", "weights", "dual_gate.uavw")
+    assert read_weight_file(shipped).header["obs_version"] == 3
+    with pytest.raises(ValueError, match="obs_version must be 3 to 4"):
+        PolicyConfig(obs_version=5)
+
+
 def test_observation_v1_file_from_the_first_runs_is_refused_naming_both_versions():
     # results/dual_static_1m_v471.uavw was trained on the 369-float v1 observation.
     path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "dual_static_1m_v471.uavw")
-    with pytest.raises(WeightFileError, match="observation version 1, this reader needs version 3"):
+    with pytest.raises(WeightFileError, match="observation version 1, this reader reads versions 3 to 4"):
         read_weight_file(path)
 
 
 def test_observation_v2_file_of_the_previous_session_is_refused_naming_both_versions():
     # results/mlp_control_run/ holds weights trained on the v2 observation (unit goal vector).
     path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "mlp_control_run", "mlp_control_1m2.uavw")
-    with pytest.raises(WeightFileError, match="observation version 2, this reader needs version 3"):
+    with pytest.raises(WeightFileError, match="observation version 2, this reader reads versions 3 to 4"):
         read_weight_file(path)

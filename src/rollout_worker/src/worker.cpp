@@ -129,7 +129,8 @@ AnnounceOutcome RolloutWorker::onAnnounce(const lcmp::AnnounceInfo& info, std::s
   } else if (!loaded->policy->continueFrom(*policy_)) {
     // Episodes go on under the new weights with the memory carried over (LSTM state kept,
     // attention rebuilt from each env's last observations), so their chunks keep memory_start;
-    // only a model whose memory layout differs starts afresh, and the next chunks say so.
+    // only a model whose memory layout (or observation version) differs starts afresh, and the
+    // next chunks say so.
     for (auto& w : writers_) w.resetMemory();
   }
   policy_ = std::move(loaded->policy);
@@ -155,6 +156,7 @@ std::optional<lcmp::QuotaWait> RolloutWorker::waiting() const {
 }
 
 void RolloutWorker::buildObservations() {
+  const int obs_version = policy_->config().obs_version;  // the encoding the weights were trained on
   for (int i = 0; i < num_envs_; ++i) {
     const uav_sim::Simulator& sim = batch_->env(i);
     const uav_sim::LidarScan& scan = sim.scan();
@@ -172,7 +174,8 @@ void RolloutWorker::buildObservations() {
                                    st.linear_velocity_body_mps.z()};
     vv.position_m = {st.position_m.x(), st.position_m.y(), st.position_m.z()};
     const Eigen::Vector3d& goal = sim.episode().goal_m;
-    dmp::buildObservation(sv, vv, {goal.x(), goal.y(), goal.z()}, limits_, obs_[static_cast<size_t>(i)]);
+    dmp::buildObservation(sv, vv, {goal.x(), goal.y(), goal.z()}, limits_, obs_version,
+                          obs_[static_cast<size_t>(i)]);
   }
 }
 

@@ -8,10 +8,12 @@
 
 namespace dual_memory_policy {
 
-constexpr int kObsDim = 371;   // DESIGN 4.2 (observation v2)
-// The observation layout's version; a weight file names the one it was trained on
-// (header "obs_version") and a file of another version is refused.
-constexpr int kObsVersion = 3;
+constexpr int kObsDim = 371;   // DESIGN 4.2 (observation v3 and v4)
+// The observation layout's version; a weight file names the one it was trained on (header
+// "obs_version"), the builder encodes the lidar as that version does, and a file of a version
+// outside [kOldestObsVersion, kObsVersion] is refused. New files are kObsVersion.
+constexpr int kObsVersion = 4;
+constexpr int kOldestObsVersion = 3;
 constexpr int kActDim = 4;     // DESIGN 4.3: vx, vy, vz, wz
 constexpr int kOutputCols = 2 * kActDim + 2;  // replay/reference row: mean, log_std, value, gate
 
@@ -24,6 +26,7 @@ const char* fusionName(Fusion f);  // "none" for kNone
 struct ModelConfig {
   Variant variant = Variant::kDual;
   Fusion fusion = Fusion::kGate;
+  int obs_version = kObsVersion;
   int obs_dim = kObsDim;
   int act_dim = kActDim;
   std::vector<int> encoder_sizes{256, 128};  // encoder.{2i}: Linear + ReLU each

@@ -1,9 +1,13 @@
-// THE builder of the 371-float observation, version 3 (docs/design.md, observation); the policy
-// node and the rollout worker both call it, from plain values, so they cannot drift apart.
-// Allocation-free.
+// THE builder of the 371-float observation, versions 3 and 4 (docs/design.md, observation); the
+// policy node and the rollout worker both call it, from plain values, with the version of the
+// weight file they run, so they cannot drift apart. Allocation-free.
 //
-//   [0, 360)    lidar: 360 one-degree bins centred at -pi + i*2pi/360, range / 5 m in [0, 1]
-//               (no return, NaN or beyond range_max -> 1; -Inf or under range_min -> 0)
+//   [0, 360)    lidar: 360 one-degree bins centred at -pi + i*2pi/360, each in [0, 1]
+//               (no return, NaN or beyond range_max -> 1; -Inf or under range_min -> 0):
+//               v4: log(r / 0.25 m) / log(5 m / 0.25 m), clipped: equal steps per ratio of
+//                   range, so contact (~0.3 m) and 0.6 m differ by 0.23 (probe AM,
+//                   docs/training.md: unseen success up 7-9 points on two seeds);
+//               v3: r / 5 m (contact and 0.6 m differ by 0.06)
 //   [360, 363)  linear velocity in base_stabilized / per-axis action limits (vx, vy, vz)
 //   [363, 366)  unit gravity vector in base_link, R^T (0, 0, -1)
 //   [366, 369)  vehicle-to-goal offset in base_stabilized, per axis / 2 m, clipped to [-1, 1]:
@@ -25,6 +29,7 @@ namespace dual_memory_policy {
 
 constexpr int kLidarBins = 360;
 constexpr double kLidarScaleM = 5.0;
+constexpr double kLidarNearM = 0.25;  // v4: ranges at or under this read 0
 constexpr double kGoalScaleM = 30.0;
 constexpr double kAltitudeScaleM = 5.0;
 // Per-axis scale of the goal offset (the distance input tells how far beyond it the goal is).
@@ -77,8 +82,12 @@ void resampleScan(const ScanView& scan, std::array<float, kLidarBins>& bins_m) n
 // Heading of base_link's x axis in odom: base_stabilized is odom rotated by this yaw.
 double yawOf(const Quaternion& orientation) noexcept;
 
+// The lidar bin's input for a resampled range (+-Inf allowed) under obs_version (3 or 4; any
+// other is read as kObsVersion: the weight file loader has refused it already).
+float lidarInput(float range_m, int obs_version) noexcept;
+
 void buildObservation(const ScanView& scan, const VehicleView& vehicle, const Vector3& goal_odom_m,
-                      const std::array<float, kActDim>& action_limits,
+                      const std::array<float, kActDim>& action_limits, int obs_version,
                       Observation& obs) noexcept;
 
 }  // namespace dual_memory_policy

@@ -70,7 +70,8 @@ class PolicyBatch {
   // gives, which is how the trainer rebuilds a chunk's context (PolicyNet.encode_context). Costs
   // that many encoder + layer evaluations per stream. Returns false, with every stream
   // reset, if prev's memory cannot serve this model (no or another LSTM size, a shorter
-  // observation history); an MLP takes over any memory.
+  // observation history, another observation version); an MLP takes over any memory of its
+  // observation version.
   bool continueFrom(const PolicyBatch& prev) noexcept;
 
   // Steps taken since the stream's last reset: the position index (pe row) of its next step.

@@ -44,15 +44,19 @@ double yawOf(const Quaternion& orientation) noexcept {
   return std::atan2(r(1, 0), r(0, 0));
 }
 
+float lidarInput(float range_m, int obs_version) noexcept {
+  // Clamping first maps +Inf to 1 and -Inf to 0 in both forms.
+  if (obs_version == 3) return static_cast<float>(std::clamp(range_m / kLidarScaleM, 0.0, 1.0));
+  const double r = std::clamp(static_cast<double>(range_m), kLidarNearM, kLidarScaleM);
+  return static_cast<float>(std::log(r / kLidarNearM) / std::log(kLidarScaleM / kLidarNearM));
+}
+
 void buildObservation(const ScanView& scan, const VehicleView& vehicle, const Vector3& goal_odom_m,
-                      const std::array<float, kActDim>& action_limits,
+                      const std::array<float, kActDim>& action_limits, int obs_version,
                       Observation& obs) noexcept {
   std::array<float, kLidarBins> bins;
   resampleScan(scan, bins);
-  for (int i = 0; i < kLidarBins; ++i) {
-    // +Inf / kLidarScaleM clips to 1, -Inf to 0.
-    obs[i] = static_cast<float>(std::clamp(bins[i] / kLidarScaleM, 0.0, 1.0));
-  }
+  for (int i = 0; i < kLidarBins; ++i) obs[i] = lidarInput(bins[i], obs_version);
 
   const Eigen::Matrix3d world_from_body = toEigen(vehicle.orientation).toRotationMatrix();
   const double yaw = std::atan2(world_from_body(1, 0), world_from_body(0, 0));

@@ -186,7 +186,8 @@ bool PolicyBatch::continueFrom(const PolicyBatch& prev) noexcept {
   const bool fits = prev.num_streams_ == num_streams_ &&
                     (!c.hasLstm() || (prev.config_.hasLstm() &&
                                       prev.config_.lstm_hidden == c.lstm_hidden)) &&
-                    prev.context_len_ >= context_len_ && prev.config_.obs_dim == c.obs_dim;
+                    prev.context_len_ >= context_len_ && prev.config_.obs_dim == c.obs_dim &&
+                    prev.config_.obs_version == c.obs_version;  // the history is in prev's encoding
   reset();
   if (!fits) return false;
   for (int s = 0; s < num_streams_; ++s) {

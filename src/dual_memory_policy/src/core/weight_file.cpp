@@ -136,11 +136,12 @@ ModelConfig parseConfig(const json& h) {
 
   // Files written before the layout was versioned carry no "obs_version": they are version 1.
   const int64_t obs_version = h.contains("obs_version") ? intKey(h, "obs_version", 1) : 1;
-  if (obs_version != kObsVersion) {
-    fail("header: observation version " + std::to_string(obs_version) + ", this build reads version " +
-         std::to_string(kObsVersion) + " (docs/design.md, observation): retrain or re-export for version " +
-         std::to_string(kObsVersion));
+  if (obs_version < kOldestObsVersion || obs_version > kObsVersion) {
+    fail("header: observation version " + std::to_string(obs_version) + ", this build reads versions " +
+         std::to_string(kOldestObsVersion) + " to " + std::to_string(kObsVersion) +
+         " (docs/design.md, observation): retrain for version " + std::to_string(kObsVersion));
   }
+  c.obs_version = static_cast<int>(obs_version);
   c.obs_dim = static_cast<int>(intKey(h, "obs_dim", 1));
   requireEqual("obs_dim", c.obs_dim, kObsDim);
   c.act_dim = static_cast<int>(intKey(h, "act_dim", 1));

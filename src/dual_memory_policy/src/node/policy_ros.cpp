@@ -223,7 +223,8 @@ void PolicyRos::stepPolicy(const sensor_msgs::LaserScan& scan,
       rules_.streamed(terminal) && episode && stream_->needsMemoryReset(*episode);
   const bool reset = rules_.resetsBeforeStep(episode, policy.stepIndex(), stream_break);
   if (reset) policy.reset();
-  buildObservation(scanView(scan), *vehicle_, goal_odom, config.action_limits, record_.obs);
+  buildObservation(scanView(scan), *vehicle_, goal_odom, config.action_limits, config.obs_version,
+                   record_.obs);
   const bool finite = stepAndRecord(
       policy, params_.mode == PolicyMode::kExplore ? &sampler_ : nullptr, record_);
   const StepVerdict verdict =

@@ -23,7 +23,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from ppo_trainer.fused_lstm import lstm_sequence
-from ppo_trainer.observation import LIDAR_BINS, OBS_DIM
+from ppo_trainer.observation import LIDAR_BINS, OBS_DIM, OBS_VERSION, OLDEST_OBS_VERSION
 
 VARIANTS = ("mlp", "lstm", "transformer", "dual")
 FUSIONS = ("gate", "sum", "concat")
@@ -36,6 +36,9 @@ class PolicyConfig:
     variant: str = "dual"
     # None means "gate" for dual; must stay None for the single-branch variants.
     fusion: Optional[str] = None
+    # The observation encoding the model reads (docs/design.md, observation); its weight file
+    # names it and the producers build it.
+    obs_version: int = OBS_VERSION
     obs_dim: int = OBS_DIM
     act_dim: int = 4
     encoder_sizes: Tuple[int, ...] = (256, 128)
@@ -69,6 +72,8 @@ class PolicyConfig:
         elif self.fusion is not None:
             raise ValueError(f"fusion applies to the dual variant only, got {self.fusion!r} "
                              f"for {self.variant!r}")
+        if not OLDEST_OBS_VERSION <= self.obs_version <= OBS_VERSION:
+            raise ValueError(f"obs_version must be {OLDEST_OBS_VERSION} to {OBS_VERSION}, got {self.obs_version}")
         if len(self.encoder_sizes) < 1 or min(self.encoder_sizes) < 1:
             raise ValueError(f"encoder_sizes must be positive, got {self.encoder_sizes}")
         if self.has_transformer and self.encoder_sizes[-1] != self.d_model:

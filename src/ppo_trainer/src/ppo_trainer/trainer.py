@@ -43,6 +43,7 @@ from ppo_trainer.curriculum import Curriculum, CurriculumConfig
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
 from ppo_trainer.lcm_codec import Announce, Chunk, Status
 from ppo_trainer.model import PolicyConfig, PolicyNet, scale_state_inputs
+from ppo_trainer.observation import OBS_VERSION
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
 from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
 from ppo_trainer.segments import SegmentBuilder
@@ -60,6 +61,7 @@ class TrainerConfig:
     t_max: int = 600
     action_limits: Tuple[float, ...] = (3.0, 1.0, 1.0, 1.0)
     log_std_init: Union[float, Tuple[float, ...]] = -1.0  # one number or one per action dimension
+    obs_version: int = OBS_VERSION  # the lidar encoding trained (docs/design.md, observation)
     log_std_min: float = -5.0
     log_std_max: float = 0.0
     # The first encoder layer's weights for the 11 non-lidar inputs (velocity, gravity, goal,
@@ -139,8 +141,8 @@ class TrainerConfig:
         return d
 
     def policy_config(self) -> PolicyConfig:
-        return PolicyConfig(variant=self.variant, fusion=self.fusion, window=self.window,
-                            t_max=self.t_max, action_limits=tuple(self.action_limits),
+        return PolicyConfig(variant=self.variant, fusion=self.fusion, obs_version=self.obs_version,
+                            window=self.window, t_max=self.t_max, action_limits=tuple(self.action_limits),
                             log_std_init=self.log_std_init, log_std_min=self.log_std_min,
                             log_std_max=self.log_std_max)
 
@@ -234,6 +236,10 @@ class Trainer:
 
     def _load_init_weights(self, path: str) -> None:
         start, _ = load_policy(path)
+        if start.config.obs_version != self.model.config.obs_version:
+            raise ValueError(f"init_weights {path}: observation version {start.config.obs_version}, the "
+                             f"trainer's obs_version is {self.model.config.obs_version}: set obs_version: "
+                             f"{start.config.obs_version} in the trainer config to fine-tune it")
         # log_std_init is not in a weight file (the file carries the log-std itself).
         if dataclasses.replace(start.config, log_std_init=self.model.config.log_std_init) != self.model.config:
             raise ValueError(f"init_weights {path}: model config {start.config.to_dict()} differs from "

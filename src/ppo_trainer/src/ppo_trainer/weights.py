@@ -23,7 +23,7 @@ import torch
 from ppo_trainer import __version__
 from ppo_trainer.model import (FUSIONS, OUTPUT_COLUMNS, VARIANTS, PolicyConfig, PolicyNet, replay_sequence,
                                replay_stream)
-from ppo_trainer.observation import GOAL_OFFSET_SCALE_M, OBS_DIM, OBS_VERSION
+from ppo_trainer.observation import GOAL_OFFSET_SCALE_M, OBS_DIM, OBS_VERSION, OLDEST_OBS_VERSION
 
 MAGIC = b"UAVDMPW1"
 FORMAT_VERSION = 1
@@ -43,7 +43,7 @@ HEADER_KEYS: Tuple[Tuple[str, str], ...] = (
     ("action_limits", "number list"), ("policy_version", _INT), ("training_step", _INT),
     ("created_by", _STR), ("tensors", "tensor list"), ("reference", "reference object"),
 )
-_CONFIG_KEYS = ("variant", "fusion", "obs_dim", "act_dim", "encoder_sizes", "lstm_hidden", "d_model",
+_CONFIG_KEYS = ("variant", "fusion", "obs_version", "obs_dim", "act_dim", "encoder_sizes", "lstm_hidden", "d_model",
                 "n_heads", "ff_dim", "n_layers", "window", "t_max", "layer_norm_eps", "obs_clip",
                 "log_std_min", "log_std_max", "action_limits")
 
@@ -100,7 +100,7 @@ def reference_inputs(config: PolicyConfig, seed: int = 0) -> np.ndarray:
     """(T, 1 + obs_dim) float32 that look like real observations (DESIGN 4.2): ranges in [0, 1]
     from a corridor with obstacles, small velocities, a unit gravity vector, a goal offset."""
     if config.obs_dim != OBS_DIM:
-        raise ValueError(f"reference observations follow observation v{OBS_VERSION} ({OBS_DIM}), "
+        raise ValueError(f"reference observations are the observation's {OBS_DIM} floats, "
                          f"got obs_dim {config.obs_dim}")
     rng = np.random.default_rng(seed)
     rows, starts = reference_layout(config.window)
@@ -176,7 +176,7 @@ def encode_weight_file(model: PolicyNet, policy_version: int = 0, training_step:
         entries.append({"name": name, "shape": list(arr.shape), "offset": offset})
         offset += 4 * arr.size
     header: Dict[str, Any] = {k: v for k, v in c.to_dict().items() if k in _CONFIG_KEYS}
-    header.update({"obs_version": OBS_VERSION, "policy_version": int(policy_version), "training_step": int(training_step),
+    header.update({"policy_version": int(policy_version), "training_step": int(training_step),
                    "created_by": f"ppo_trainer {__version__}", "tensors": entries,
                    "reference": {"inputs": REF_INPUTS, "outputs": REF_OUTPUTS, "tolerance": float(tolerance)}})
     header = {k: header[k] for k, _ in HEADER_KEYS}
@@ -258,9 +258,10 @@ def _check_header(header: Any) -> PolicyConfig:
     if not isinstance(header, dict):
         raise WeightFileError("header: JSON is not an object")
     obs_version = header.get("obs_version", 1)  # files from before the layout was versioned
-    if obs_version != OBS_VERSION:
-        raise WeightFileError(f"header: observation version {obs_version}, this reader needs version "
-                              f"{OBS_VERSION} (docs/design.md, observation): retrain or re-export")
+    if not (_is_int(obs_version) and OLDEST_OBS_VERSION <= obs_version <= OBS_VERSION):
+        raise WeightFileError(f"header: observation version {obs_version}, this reader reads versions "
+                              f"{OLDEST_OBS_VERSION} to {OBS_VERSION} (docs/design.md, observation): "
+                              f"retrain for version {OBS_VERSION}")
     expected = [k for k, _ in HEADER_KEYS]
     missing = [k for k in expected if k not in header]
     if missing:

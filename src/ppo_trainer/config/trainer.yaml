@@ -4,7 +4,7 @@ variant: dual            # mlp | lstm | transformer | dual
 fusion: null             # dual only: gate (default) | sum | concat
 window: 64               # attention window W
 t_max: 600
-obs_version: 4           # lidar as log range (probe AM, docs/training.md); 3: range / 5 m, the shipped file's
+obs_version: 3           # lidar range / 5 m: this recipe (six layouts, 2,048 steps) learns with it and not with v4's log range (probe AN); trainer_generated.yaml is v4's
 action_limits: [3.0, 1.0, 1.0, 1.0]
 log_std_init: [-1.0, -1.0, -1.0, -3.0]  # sigma ~0.37 for vx, vy, vz, 0.05 for the yaw rate (probe T1); clamped below
 log_std_min: -5.0

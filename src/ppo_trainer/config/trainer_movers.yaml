@@ -9,7 +9,7 @@ variant: dual            # mlp | lstm | transformer | dual
 fusion: null             # dual only: gate (default) | sum | concat
 window: 64               # attention window W
 t_max: 600
-obs_version: 4           # the phase-1 file's (3 to fine-tune a v3 file such as the shipped one)
+obs_version: 3           # the phase-1 file's: trainer.yaml's v3 (4 for a file of trainer_generated.yaml)
 action_limits: [3.0, 1.0, 1.0, 1.0]
 log_std_init: [-1.0, -1.0, -1.0, -3.0]  # sigma ~0.37 for vx, vy, vz, 0.05 for the yaw rate (probe T1); clamped below
 log_std_min: -5.0

@@ -2,6 +2,8 @@
 producer's status, or after a stall), the reward scale frozen during an update, refusing to
 overwrite a run."""
 
+import os
+
 import numpy as np
 import torch
 import pytest
@@ -258,3 +260,13 @@ def test_init_weights_start_a_fresh_run_from_a_weight_file_and_a_foreign_model_i
         make_trainer(tmp_path / "d", Clock(), init_weights=path, obs_version=3)
     older = make_trainer(tmp_path / "older", Clock(), obs_version=3)
     assert read_weight_file(older.weight_path(0)).header["obs_version"] == 3
+
+
+def test_shipped_configs_load_and_each_fine_tune_reads_its_phase_one_encoding():
+    config_dir = os.path.join(os.path.dirname(__file__), "..", "config")
+    configs = {name: TrainerConfig.from_yaml(os.path.join(config_dir, f"{name}.yaml"))
+               for name in ("trainer", "trainer_movers", "trainer_generated")}
+    # trainer_movers.yaml fine-tunes trainer.yaml's files: init_weights of another version is refused.
+    assert configs["trainer_movers"].obs_version == configs["trainer"].obs_version == 3
+    assert configs["trainer_generated"].obs_version == 4
+    assert configs["trainer_generated"].steps_per_update == 8192

@@ -47,7 +47,9 @@ void expectTail(const dmp::Observation& obs, const Eigen::Vector3d& vel, const E
   EXPECT_NEAR(obs[370], altitude_m / 5.0, 1e-6) << "altitude";
 }
 
-TEST(Observation, test_scan_special_values_and_v3_scaling_of_level_vehicle) {
+// Special values read the same in both encodings; beams 6-8 and the rest show each one's scale.
+TEST(Observation, test_scan_special_values_and_both_lidar_encodings_of_level_vehicle) {
+  const auto v4 = [](double r) { return std::log(std::clamp(r, 0.25, 5.0) / 0.25) / std::log(20.0); };
   std::vector<float> ranges(360, 2.5f);
   ranges[0] = kInf;                                         // no return
   ranges[1] = -kInf;                                        // under range_min (REP-117)
@@ -55,48 +57,29 @@ TEST(Observation, test_scan_special_values_and_v3_scaling_of_level_vehicle) {
   ranges[3] = 0.03f;                                        // below range_min 0.06
   ranges[4] = 7.0f;                                         // beyond range_max 5
   ranges[5] = 5.0f;
-  ranges[6] = 0.06f;
+  ranges[6] = 0.2f;                                         // v4: inside the vehicle's reach, 0
+  ranges[7] = 0.3f;                                         // about contact
+  ranges[8] = 0.6f;
+  ranges[9] = 0.06f;                                        // at range_min, compared in float: a return
   dmp::VehicleView vehicle;
   vehicle.linear_velocity_body_mps = {1.5, -0.5, 0.2};
-  dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), vehicle, {30.0, 15.0, 3.0}, kLimits, 3, obs);
-  EXPECT_EQ(obs[0], 1.0f);
-  EXPECT_EQ(obs[1], 0.0f);
-  EXPECT_EQ(obs[2], 1.0f);
-  EXPECT_EQ(obs[3], 0.0f);
-  EXPECT_EQ(obs[4], 1.0f);
-  EXPECT_FLOAT_EQ(obs[5], 1.0f);
-  EXPECT_FLOAT_EQ(obs[6], 0.012f);
-  for (int i = 7; i < 360; ++i) EXPECT_FLOAT_EQ(obs[i], 0.5f) << "beam " << i;
-  expectTail(obs, {0.5, -0.5, 0.2}, {0, 0, -1}, {30.0, 15.0, 3.0}, 0.0);  // 33.7 m: clipped to 1
-}
-
-TEST(Observation, test_v4_lidar_is_log_range_from_0_25_to_5_m) {
-  const auto v4 = [](double r) { return std::log(r / 0.25) / std::log(20.0); };
-  std::vector<float> ranges(360, 2.5f);
-  ranges[0] = kInf;                                     // no return
-  ranges[1] = -kInf;                                    // under range_min
-  ranges[2] = std::numeric_limits<float>::quiet_NaN();  // invalid
-  ranges[3] = 0.03f;                                    // below range_min 0.06
-  ranges[4] = 7.0f;                                     // beyond range_max 5
-  ranges[5] = 5.0f;
-  ranges[6] = 0.2f;                                     // inside the vehicle's reach: 0
-  ranges[7] = 0.3f;                                     // about contact
-  ranges[8] = 0.6f;
-  dmp::Observation obs;
-  dmp::buildObservation(standardScan(ranges), dmp::VehicleView{}, {30.0, 0.0, 0.0}, kLimits, 4, obs);
-  EXPECT_EQ(obs[0], 1.0f);
-  EXPECT_EQ(obs[1], 0.0f);
-  EXPECT_EQ(obs[2], 1.0f);
-  EXPECT_EQ(obs[3], 0.0f);
-  EXPECT_EQ(obs[4], 1.0f);
-  EXPECT_FLOAT_EQ(obs[5], 1.0f);
-  EXPECT_EQ(obs[6], 0.0f);
-  EXPECT_NEAR(obs[7], v4(0.3), 1e-6);
-  EXPECT_NEAR(obs[8], v4(0.6), 1e-6);
-  EXPECT_GT(obs[8] - obs[7], 0.2f);  // the near field v3 squeezed into 0.06
-  for (int i = 9; i < 360; ++i) EXPECT_NEAR(obs[i], v4(2.5), 1e-6) << "beam " << i;
-  // Monotonic in range, as v3 is.
+  for (const int version : {3, 4}) {
+    SCOPED_TRACE("observation v" + std::to_string(version));
+    const auto expected = [&](double r) { return version == 3 ? r / 5.0 : v4(r); };
+    dmp::Observation obs;
+    dmp::buildObservation(standardScan(ranges), vehicle, {30.0, 15.0, 3.0}, kLimits, version, obs);
+    EXPECT_EQ(obs[0], 1.0f);
+    EXPECT_EQ(obs[1], 0.0f);
+    EXPECT_EQ(obs[2], 1.0f);
+    EXPECT_EQ(obs[3], 0.0f);
+    EXPECT_EQ(obs[4], 1.0f);
+    EXPECT_FLOAT_EQ(obs[5], 1.0f);
+    EXPECT_NEAR(obs[9], version == 3 ? 0.012 : 0.0, 1e-6);
+    for (int i = 6; i < 360; ++i) EXPECT_NEAR(obs[i], expected(ranges[i]), 1e-6) << "beam " << i;
+    expectTail(obs, {0.5, -0.5, 0.2}, {0, 0, -1}, {30.0, 15.0, 3.0}, 0.0);  // 33.7 m: clipped to 1
+  }
+  // v4 gives contact and 0.6 m the gap v3 squeezed into 0.06; both are monotonic in range.
+  EXPECT_GT(dmp::lidarInput(0.6f, 4) - dmp::lidarInput(0.3f, 4), 0.2f);
   for (float r = 0.25f; r < 5.0f; r += 0.05f) {
     EXPECT_LT(dmp::lidarInput(r, 4), dmp::lidarInput(r + 0.05f, 4)) << r;
     EXPECT_FLOAT_EQ(dmp::lidarInput(r, 3), r / 5.0f) << r;

@@ -1,9 +1,9 @@
 """The observation layout's size and versions (docs/design.md, observation), for the Python side.
 
 The vector itself is built in one place, the C++ core (dual_memory_policy/observation.hpp):
-360 lidar bins in [0, 1] (v4: log(range / 0.25 m) / log(20); v3: range / 5 m), velocity in base_stabilized / action limits (3), unit gravity in base_link
-(3), vehicle-to-goal offset in base_stabilized / 2 m per axis, clipped to [-1, 1] (3),
-min(goal distance, 30 m) / 30 m (1),
+360 lidar bins in [0, 1] (v4: log(range / 0.25 m) / log(20); v3: range / 5 m), velocity in
+base_stabilized / action limits (3), unit gravity in base_link (3), vehicle-to-goal offset in
+base_stabilized / 2 m per axis, clipped to [-1, 1] (3), min(goal distance, 30 m) / 30 m (1),
 altitude / 5 m (1). Weight files name the version they were trained on, and the producers
 build each file's own version; new models are OBS_VERSION.
 """

@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -30,16 +29,12 @@ import rospy  # reads ROS_MASTER_URI at init_node, after bench() has set it
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import UInt64
 
+from ppo_trainer.master_port import master_port
+
 ROOT = Path(__file__).resolve().parents[1]
 START_TIMEOUT_S = 180.0  # N policy nodes verify their weights (reference replay) at start
 SETTLE_S = 5.0
 CALLER = "/bench_fleet"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def cpu_seconds(pid: int) -> float:
@@ -88,7 +83,7 @@ class Readings:
 
 
 def bench(vehicles: int, seconds: float, log_path: Path) -> Dict[str, float]:
-    port = free_port()
+    port = master_port()
     master = f"http://127.0.0.1:{port}"
     os.environ["ROS_MASTER_URI"] = master
     with open(log_path, "w") as log:

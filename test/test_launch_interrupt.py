@@ -18,7 +18,6 @@ from __future__ import annotations
 import os
 import re
 import signal
-import socket
 import subprocess
 import time
 import warnings
@@ -28,6 +27,8 @@ from pathlib import Path
 from typing import Dict, Iterator, List, Set, Tuple
 
 import pytest
+
+from ppo_trainer.master_port import master_port
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "src" / "dual_memory_policy" / "weights" / "dual_gate.uavw"
@@ -56,12 +57,6 @@ def launch_args(name: str, tmp: Path) -> List[str]:
     }
     assert name in args, f"launch/{name}: give it its arguments in launch_args"
     return args[name]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def proc_table() -> Dict[int, Tuple[int, int, int, str]]:
@@ -131,7 +126,7 @@ class Running:
 
 
 def start(launch: str, tmp: Path, display: str) -> Running:
-    port = free_port()
+    port = master_port()
     master = f"http://127.0.0.1:{port}"
     env = dict(os.environ, ROS_MASTER_URI=master, ROS_HOME=str(tmp / "ros_home"), DISPLAY=display)
     command = [str(ROOT / "launch" / launch), *launch_args(launch, tmp)]

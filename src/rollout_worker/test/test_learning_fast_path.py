@@ -25,6 +25,7 @@ import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Dict, List
 
@@ -43,19 +44,21 @@ EASY_WORLD = ["--layouts=0", "--sim.world.length_m=8", "--sim.world.goal_x_m=6.5
 
 
 def score(worker: Path, weights: str, key_file: str, prefix: str) -> List[Dict[str, float]]:
-    """Deterministic fixed-weights runs of the C++ worker, one per seed: mean raw return and
-    success rate of the episodes the simulator ended."""
-    out = []
-    for seed in SEEDS:
+    """Deterministic fixed-weights runs of the C++ worker, one per seed (as many at once as there
+    are cores: each is one thread): mean raw return and success rate of the episodes the
+    simulator ended."""
+    def one(seed: int) -> Dict[str, float]:
         res = subprocess.run(
-            [str(worker), f"--weights={weights}", f"--key_file={key_file}", f"--channel_prefix={prefix}EVAL_",
+            [str(worker), f"--weights={weights}", f"--key_file={key_file}", f"--channel_prefix={prefix}EVAL{seed}_",
              "--num_envs=16", f"--seed={seed}", f"--max_steps={EVAL_STEPS}", "--status_period_s=0",
              "--print_stats", "--deterministic", *EASY_WORLD],
             capture_output=True, text=True, timeout=300, check=True)
         stats = json.loads(next(line for line in res.stdout.splitlines() if line.startswith("STATS "))[6:])
         assert stats["finished"] >= 20, stats
-        out.append({"mean_return": stats["mean_return"], "success": stats["goals"] / stats["finished"]})
-    return out
+        return {"mean_return": stats["mean_return"], "success": stats["goals"] / stats["finished"]}
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        return list(pool.map(one, SEEDS))
 
 
 def test_fast_path_training_raises_return_far_beyond_the_untrained_spread(tmp_path: Path) -> None:

@@ -20,7 +20,6 @@ import csv
 import json
 import math
 import os
-import socket
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -31,6 +30,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from ppo_trainer.lcm_codec import OUTCOME_NAMES
+from ppo_trainer.master_port import master_port
 
 SEED_STRIDE = 1_000_000  # simulator seed of episode j: seed * SEED_STRIDE + j
 # launch/ is the repository's top level (no package): src/ppo_trainer/src/ppo_trainer/ -> repo.
@@ -163,17 +163,11 @@ def run_worker(weights: str, eval_set: EvalSet, episodes: int, seed: int, csv_pa
     return rows
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return int(s.getsockname()[1])
-
-
 def run_ros(weights: str, eval_set: EvalSet, episodes: int, seed: int, csv_path: str) -> List[Row]:
     """Flies the set's episodes through uav_sim_node (lockstep) and policy_node (deterministic)
-    with launch/eval.launch on a ROS master of its own (a free port: no other experiment's
+    with launch/eval.launch on a ROS master of its own (a free port outside the ephemeral range: no other experiment's
     topics), and returns the checked rows; path metrics are empty on this path."""
-    port = free_port()
+    port = master_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
     cmd = ["roslaunch", "-p", str(port), EVAL_LAUNCH, f"weights:={weights}", f"csv:={csv_path}",
            f"set:={eval_set.name}", f"episodes:={episodes}", f"seed:={seed}"]

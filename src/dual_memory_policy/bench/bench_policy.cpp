@@ -6,7 +6,8 @@
 //   bench_policy [--weights-dir DIR] [--steps N] [--warmup N]
 //
 // Prints a table and BENCH lines: policy.<variant>.step_median / .step_p99 / .step_max (us),
-// policy.<variant>.batched16_per_env (us).
+// policy.<variant>.batched16_per_env (us); and the observation builder's cost per version,
+// observation.v<N>.build_median (us): one 360-beam scan into the 371 inputs.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "dual_memory_policy/observation.hpp"
 #include "dual_memory_policy/policy.hpp"
 #include "dual_memory_policy/weight_file.hpp"
 
@@ -96,6 +98,37 @@ double benchBatched(const dmp::WeightFile& file, int streams, int warmup, int st
   return summarise(us).median_us / streams;
 }
 
+// Median time of one buildObservation call (samples of 100 calls, so the clock's cost is
+// spread) on a scan whose ranges sweep 0.2-6 m, with no-return and too-close beams among them.
+double benchObservation(int obs_version, int samples, float& sink) {
+  std::array<float, dmp::kLidarBins> ranges{};
+  for (int i = 0; i < dmp::kLidarBins; ++i) ranges[i] = 0.2f + 5.8f * static_cast<float>(i % 97) / 96.0f;
+  ranges[7] = INFINITY;
+  ranges[11] = 0.01f;
+  dmp::ScanView scan;
+  scan.ranges_m = ranges.data();
+  scan.count = dmp::kLidarBins;
+  dmp::VehicleView vehicle;
+  vehicle.orientation = {0.99, 0.01, -0.02, 0.1};
+  vehicle.linear_velocity_body_mps = {1.2, -0.3, 0.1};
+  vehicle.position_m = {4.0, 0.5, 1.5};
+  const dmp::Vector3 goal{28.5, 0.0, 1.5};
+  const std::array<float, dmp::kActDim> limits{3.0f, 1.0f, 1.0f, 1.0f};
+  dmp::Observation obs{};
+  constexpr int kCallsPerSample = 100;
+  std::vector<double> us(samples);
+  for (int k = 0; k < samples; ++k) {
+    const auto t0 = Clock::now();
+    for (int c = 0; c < kCallsPerSample; ++c) {
+      ranges[c % dmp::kLidarBins] += 1e-6f;  // a new scan each call: nothing to hoist out
+      dmp::buildObservation(scan, vehicle, goal, limits, obs_version, obs);
+      sink += obs[c % dmp::kObsDim];
+    }
+    us[k] = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / kCallsPerSample;
+  }
+  return summarise(us).median_us;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -136,6 +169,12 @@ int main(int argc, char** argv) {
       benchLine(p + ".step_p99", s.p99_us, "us");
       benchLine(p + ".step_max", s.max_us, "us");
       benchLine(p + ".batched16_per_env", per_env, "us");
+    }
+    std::printf("\nobservation builder (one 360-beam scan -> %d inputs), median per call:\n", dmp::kObsDim);
+    for (int version = dmp::kOldestObsVersion; version <= dmp::kObsVersion; ++version) {
+      const double us = benchObservation(version, std::max(100, steps / 10), sink);
+      std::printf("  v%d %.2f us\n", version, us);
+      benchLine("observation.v" + std::to_string(version) + ".build_median", us, "us");
     }
   } catch (const dmp::WeightFileError& e) {
     std::fprintf(stderr, "bench_policy: %s\n", e.what());

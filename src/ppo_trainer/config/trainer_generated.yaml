@@ -2,70 +2,12 @@
 # 8,192 steps per update (docs/training.md, probes AK, AM): the recipe whose policies fly the unseen
 # layouts best (85 / 82 % over 192 episodes, two seeds). Used as
 #   make train LAYOUTS="0-5,$(seq -s, 200 2 398)" TRAINER_CONFIG=src/ppo_trainer/config/trainer_generated.yaml
-# Everything else as trainer.yaml.
-# Every key is a field of ppo_trainer.trainer.TrainerConfig (unknown keys are an error).
-variant: dual            # mlp | lstm | transformer | dual
-fusion: null             # dual only: gate (default) | sum | concat
-window: 64               # attention window W
-t_max: 600
+# Only what differs from trainer.yaml is here (`base`: read first, these keys replace its own,
+# ppo: and curriculum: key by key). Every key is a field of ppo_trainer.trainer.TrainerConfig.
+base: trainer.yaml
 obs_version: 4           # lidar as log range (probe AM)
-action_limits: [3.0, 1.0, 1.0, 1.0]
-log_std_init: [-1.0, -1.0, -1.0, -3.0]  # sigma ~0.37 for vx, vy, vz, 0.05 for the yaw rate (probe T1); clamped below
-log_std_min: -5.0
-log_std_max: 0.0
-state_input_gain: 10.0   # first-layer weights of the 11 non-lidar inputs drawn x this (docs/training.md, probes R1, T1)
-
 steps_per_update: 8192   # the 106 layouts learn at this batch and hover at 2,048 (probes AF, AK)
-total_steps: 3000000
-max_lag: 0               # chunks from older policy versions are stale (kept as context only)
-reward_scale: true       # running std of the discounted return, clipped to +-reward_clip
-reward_clip: 20.0        # the return std is ~65-80: a clip at 10 cut the +1000 goal to ~700 (docs/training.md)
-obs_norm: false          # inputs are already O(1) (DESIGN 4.2)
-seed: 0
-update_threads: 1        # torch + OpenBLAS threads during an update; 2 measured 6x slower with another process on the second core (docs/training.md)
+snapshot_every: 12       # about every 100k steps: make select picks among them (docs/training.md)
 
 ppo:
-  gamma: 0.99
-  gae_lambda: 0.95
-  epochs: 4
-  seq_len: 128             # truncated BPTT length, with the stored LSTM state carried over
   seqs_per_minibatch: 16   # 16 x 128 = 2,048 steps per gradient step, still 4 per epoch (probe AI)
-  clip_coef: 0.2
-  ent_coef: 0.0            # paper 0.01; with it sigma grew (docs/training.md)
-  vf_coef: 0.5
-  max_grad_norm: 0.5
-  learning_rate: 0.0003
-  adam_eps: 1.0e-5
-  anneal_lr: true         # linear to 0 at total_steps: the last weights settle (docs/training.md)
-  norm_adv: true
-  clip_vloss: false
-
-# Success-gated goal-radius curriculum (docs/training.md). One stage: the task's 0.3 m from the
-# start. The stages [3, 2, 1, 0.6, 0.3] trained policies that stop where the last large sphere
-# began (probe K3 against J1, two seeds: static success 29 / 54 % against 4 / 15 %). A list like
-# [3.0, 2.0, 1.0, 0.6, 0.3] shrinks the sphere as training episodes succeed; evaluation always
-# flies the full task.
-curriculum:
-  goal_radius_m: [0.3]
-  advance_success: 0.25   # 0.5 left every probe at 0.6 m, never training on the task's 0.3 m
-  window_episodes: 100
-
-out_dir: runs/train
-checkpoint_every: 1
-keep_weight_files: 5
-snapshot_every: 12       # about every 100k steps: make select picks among them (docs/training.md)
-resume: true
-
-lcm_url: "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
-channel_prefix: UAVNAV_
-key_file: config/lcm_hmac.key
-expected_producers: 1    # quota of the first version: steps_per_update / this (+ margin)
-quota_margin: 32
-announce_period_s: 1.0
-send_blob: false         # true: weight files also go out in policy_blob_piece messages (producers on other hosts)
-blob_period_s: 2.0       # and again this often, for producers that lost a piece
-stall_timeout_s: 5.0
-quota_grace_s: 0.5
-episode_timeout_s: 120.0
-max_queue: 8192
-progress_bar: true

@@ -35,10 +35,10 @@ from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 import torch
-import yaml
 
 from ppo_trainer import checkpoint as ckpt
 from ppo_trainer import lcm_codec as codec
+from ppo_trainer.config_file import load_config_file
 from ppo_trainer.curriculum import Curriculum, CurriculumConfig
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
 from ppo_trainer.lcm_codec import Announce, Chunk, Status
@@ -130,8 +130,8 @@ class TrainerConfig:
 
     @classmethod
     def from_yaml(cls, path: str) -> "TrainerConfig":
-        with open(path) as f:
-            return cls.from_dict(yaml.safe_load(f) or {})
+        """A trainer YAML, over the file its `base:` names if it names one (config_file)."""
+        return cls.from_dict(load_config_file(path))
 
     def to_dict(self) -> Dict[str, Any]:
         d = asdict(self)

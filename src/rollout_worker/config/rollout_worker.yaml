@@ -13,8 +13,9 @@ weights_transport: file  # file: read the announced path; blob: the trainer's pi
 status_period_s: 10.0    # a status line on stderr this often
 
 # Simulator (uav_sim::SimConfig), names as in src/uav_sim/config/uav_sim.yaml; defaults are the
-# simulator's. Only these sections are settable here: world, reward, lidar.noise_sd_m and the
-# two rates.
+# simulator's. Every numeric field is settable (`rollout_worker --help` lists them), e.g.
+# controller.action_vy_max_mps; a weight file whose action limits differ from the simulator's
+# is refused.
 sim:
   physics_rate_hz: 400.0
   control_rate_hz: 20.0

@@ -6,8 +6,8 @@ Easy task (world params; DESIGN 4.4 rewards but a 1 m goal radius): empty 8 m co
 5 m ahead, 120-step episodes. Both the untrained (version 0) and the trained weights are scored
 with the deterministic policy (mean action, as DESIGN 7 evaluates) on SEEDS fixed simulator
 seeds, EVAL_STEPS steps each. Measured (docs/rollout_worker.md): untrained, success 0 on every
-seed and mean return -2.5 (it hovers); this test at 10 % loss after 25 updates: success 0.65-0.86
-per seed and mean return 619-867 (twice, identical: the drops and rollouts are seeded).
+seed and mean return -2.5 (it hovers); this test at 10 % loss after 14 updates: success 0.56-0.78
+per seed and mean return 600-821 (docs/rollout_worker.md; the drops and rollouts are seeded).
 The test needs every trained seed above the best untrained seed by max(100, 10 sd of the
 untrained seeds) and a success rate of at least 0.2 on every seed: the untrained policy's is
 exactly 0 on every seed, so 0.2 of 32+ episodes per seed cannot happen without learning.
@@ -34,7 +34,7 @@ import numpy as np
 from ppo_trainer.trainer import Trainer, TrainerConfig
 from worker_process import find_worker, new_key_file, stop_worker
 
-UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "25"))
+UPDATES = int(os.environ.get("RW_LEARNING_UPDATES", "14"))
 DROP = float(os.environ.get("RW_LEARNING_DROP", "0.1"))
 SEEDS = (101, 102, 103, 104, 105)
 EVAL_STEPS = 4096

@@ -61,3 +61,15 @@ def test_unknown_keys_in_a_file_over_a_base_are_still_refused(tmp_path: Path) ->
     f = write(tmp_path / "leaf.yaml", "base: root.yaml\nsteps_per_updat: 8192\n")
     with pytest.raises(ValueError, match="unknown trainer config keys: \\['steps_per_updat'\\]"):
         TrainerConfig.from_yaml(str(f))
+
+
+def test_the_shipped_recipe_yamls_resolve_over_their_bases() -> None:
+    # The shipped dual's two phases (dual_gate.md): trainer_generated.yaml, then trainer_movers_v4.yaml.
+    config = Path(__file__).resolve().parents[1] / "config"
+    gen = TrainerConfig.from_yaml(str(config / "trainer_generated.yaml"))
+    ft = TrainerConfig.from_yaml(str(config / "trainer_movers_v4.yaml"))
+    assert (gen.obs_version, gen.steps_per_update, gen.ppo.seqs_per_minibatch) == (4, 8192, 16)
+    assert (ft.obs_version, ft.steps_per_update, ft.ppo.seqs_per_minibatch) == (4, 8192, 16)
+    assert (ft.total_steps, ft.ppo.learning_rate, ft.ppo.anneal_lr) == (1_000_000, 1e-4, True)
+    for name in ("trainer.yaml", "trainer_movers.yaml"):
+        assert TrainerConfig.from_yaml(str(config / name)).obs_version == 3

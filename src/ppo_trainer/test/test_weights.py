@@ -319,14 +319,15 @@ def test_sequence_form_reference_equals_the_stream_and_passes_the_reader(tmp_pat
         encode_weight_file(model, reference_form="fast")
 
 
-def test_files_name_their_observation_version_and_the_shipped_v3_file_still_reads(tmp_path, dual_file):
+def test_files_name_their_observation_version_and_the_previously_shipped_v3_file_still_reads(tmp_path, dual_file):
     header, _ = split(dual_file[1])
     assert header["obs_version"] == 4  # new models: the log-range lidar
     path = str(tmp_path / "v3.uavw")
     write_weight_file(path, PolicyNet(PolicyConfig(obs_version=3)), reference_seed=1)
     assert read_weight_file(path).to_model().config.obs_version == 3
-    shipped = os.path.join(os.path.dirname(__file__), "..", "..", "dual_memory_policy", "weights", "dual_gate.uavw")
-    assert read_weight_file(shipped).header["obs_version"] == 3
+    # The file shipped until the eleventh session (Z4 version 150, docs/training.md).
+    previous = os.path.join(os.path.dirname(__file__), "..", "..", "..", "results", "dual_gate_z4_v150_obs3.uavw")
+    assert read_weight_file(previous).to_model().config.obs_version == 3
     with pytest.raises(ValueError, match="obs_version must be 3 to 4"):
         PolicyConfig(obs_version=5)
 

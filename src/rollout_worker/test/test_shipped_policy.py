@@ -4,13 +4,13 @@ training layouts; they must carry the vehicle down the corridor, to the goal's n
 into the goal sphere in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in 47 of 48 static episodes of its reported evaluation (81 % on unseen static layouts, 31 % with
-movers). On this test's episodes (seed 7, 36 episodes) it reaches the goal in 35 (seed 3:
-36), as many come within 2 m of it, and episodes end at a mean x of 28.2 m (sd 0.98; seed 3:
-28.4, sd 0.15); an untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one
-machine repeats the numbers; the thresholds (30 goals, 32 near, 27 m) leave room for another
-CPU's rounding (a few episodes ending otherwise), while a change that breaks flying
-(observation, inference, weight loading, simulator) fails them.
+in 90 of 96 static episodes of its reported evaluation (91 % on unseen static layouts, 38 % with
+movers). On this test's episodes (seed 7, 36 episodes) it reaches the goal in 34 (seed 3: 31),
+as many come within 2 m of it, and episodes end at a mean x of 27.5 m (sd 3.9: its failures are
+presses mid-corridor; seed 3: 26.9, sd 4.5); an untrained dual policy: 0, 0 and 0.15 m. The
+episodes are fixed, so a rerun on one machine repeats the numbers; the thresholds (30 goals, 30
+near, 26 m) leave room for another CPU's rounding (a few episodes ending otherwise), while a
+change that breaks flying (observation, inference, weight loading, simulator) fails them.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from ppo_trainer import evaluate
 SHIPPED = Path(__file__).resolve().parents[2] / "dual_memory_policy" / "weights" / "dual_gate.uavw"
 EPISODES = 36
 EVAL_SEED = 7
-MIN_MEAN_END_X_M = 27.0
+MIN_MEAN_END_X_M = 26.0
 NEAR_GOAL_M = 2.0
-MIN_NEAR_GOAL_EPISODES = 32
+MIN_NEAR_GOAL_EPISODES = 30
 MIN_GOALS = 30
 
 

@@ -89,6 +89,7 @@ TEST(ExperienceStream, test_step_is_joined_with_the_outcome_of_the_next_observat
   end.reached_goal = true;
   end.outcome = kSuccess;
   end.position_m = {28.25f, -0.5f, 1.75f};
+  end.layout_id = 9;
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kEnded);
   ASSERT_EQ(h.sent.size(), 1u);
   const uavnav::rollout_chunk& c = h.sent[0].chunk;
@@ -114,6 +115,8 @@ TEST(ExperienceStream, test_step_is_joined_with_the_outcome_of_the_next_observat
   EXPECT_EQ(c.end_position[0], 28.25f);
   EXPECT_EQ(c.end_position[1], -0.5f);
   EXPECT_EQ(c.end_position[2], 1.75f);
+  EXPECT_EQ(c.end_layout, 9);
+  EXPECT_EQ(c.end_movers, -1);  // the episode message does not say: unknown
   EXPECT_EQ(c.bootstrap_value, 0.0f);
   EXPECT_EQ(h.stream.counters().steps, 5u);
   EXPECT_EQ(h.stream.counters().episodes, 1u);
@@ -144,6 +147,7 @@ TEST(ExperienceStream, test_truncated_episode_bootstraps_from_the_terminal_obser
   end.truncated = true;
   end.outcome = kTimeout;
   end.position_m = {7.0f, 0.5f, 1.5f};
+  end.layout_id = 104;
   EXPECT_EQ(h.stream.observe(&end), ExperienceStream::Joined::kAwaitsBootstrap);
   EXPECT_TRUE(h.sent.empty());
   h.stream.terminalValue(-7.25f);
@@ -155,6 +159,8 @@ TEST(ExperienceStream, test_truncated_episode_bootstraps_from_the_terminal_obser
   EXPECT_FLOAT_EQ(c.bootstrap_value, -7.25f);
   EXPECT_EQ(c.end_outcome, kTimeout);
   EXPECT_EQ(c.end_position[0], 7.0f);
+  EXPECT_EQ(c.end_layout, 104);
+  EXPECT_EQ(c.end_movers, -1);
 }
 
 TEST(ExperienceStream, test_an_ending_step_without_its_outcome_code_abandons_the_episode) {

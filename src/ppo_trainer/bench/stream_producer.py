@@ -199,6 +199,8 @@ class PyChunkWriter:
             reward=col("reward", np.float32), reward_terms=col("terms", np.float32),
             collided=col("collided", bool), terminated=col("terminated", bool),
             truncated=col("truncated", bool), end_reason=reason, end_outcome=outcome, end_position=position,
+            # No uav_sim layout (-1 at an end, 0 on other chunks); the toy corridor has no movers.
+            end_layout=0 if reason == codec.END_NONE else -1, end_movers=0,
             lstm_h=h, lstm_c=c,
             bootstrap_value=float(bootstrap)))
         self._rows = []

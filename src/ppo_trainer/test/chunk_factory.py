@@ -16,7 +16,8 @@ def make_chunk(first_step: int = 0, n: int = 32, producer_id: int = 1, run_id: i
                sequence: int = 0, version: int = 0, obs_dim: int = OBS_DIM, end_reason: int = codec.END_NONE,
                bootstrap: float = math.nan, memory_start: int = 0, lstm_dim: int = 128,
                reward: float = 1.0, seed: Optional[int] = None, end_outcome: Optional[int] = None,
-               end_position: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Chunk:
+               end_position: Tuple[float, float, float] = (0.0, 0.0, 0.0), end_layout: int = 0,
+               end_movers: int = 0) -> Chunk:
     """Observation row t holds the episode step index in column 0 (and noise elsewhere), so a
     test can tell which steps ended up where. end_outcome defaults to the first outcome of the
     end reason (success, crashed_floor, out_back, timeout; none for a producer end)."""
@@ -45,6 +46,7 @@ def make_chunk(first_step: int = 0, n: int = 32, producer_id: int = 1, run_id: i
                  value=np.linspace(0.0, 1.0, n).astype(np.float32), reward=terms.sum(axis=1),
                  reward_terms=terms, collided=np.zeros(n, bool), terminated=terminated,
                  truncated=truncated, end_reason=end_reason, end_outcome=end_outcome, end_position=end_position,
+                 end_layout=end_layout, end_movers=end_movers,
                  lstm_h=np.full(lstm_dim, 0.1, np.float32) if lstm_dim else None,
                  lstm_c=np.full(lstm_dim, -0.1, np.float32) if lstm_dim else None,
                  bootstrap_value=bootstrap)

@@ -45,12 +45,12 @@ def test_open_envelope_reports_decode_error_for_truncated_extended_or_foreign_by
 def test_chunk_round_trip_keeps_every_field_and_fits_one_datagram():
     c = make_chunk(first_step=64, n=32, producer_id=3, run_id=44, episode_id=9, sequence=17, version=5,
                    end_reason=codec.END_TIME_LIMIT, bootstrap=2.5, memory_start=10,
-                   end_position=(12.5, -0.75, 2.25))
+                   end_position=(12.5, -0.75, 2.25), end_layout=7, end_movers=6)
     payload = codec.encode_chunk(c)
     assert len(codec.seal(KEY, "P_ROLLOUT", 1, payload)) < 60_000
     d = codec.decode_chunk(payload)
     for name in ("producer_id", "run_id", "episode_id", "sequence", "first_step", "memory_start",
-                 "policy_version", "end_reason", "end_outcome", "end_position"):
+                 "policy_version", "end_reason", "end_outcome", "end_position", "end_layout", "end_movers"):
         assert getattr(d, name) == getattr(c, name), name
     for name in ("obs", "u", "log_prob", "value", "reward", "reward_terms", "collided", "terminated",
                  "truncated", "lstm_h", "lstm_c"):
@@ -84,6 +84,8 @@ def test_chunk_without_lstm_and_nan_bootstrap_decodes():
     (lambda c: c.obs.__setitem__((0, 0), np.nan), "non-finite"),
     (lambda c: setattr(c, "memory_start", 40), "memory_start"),
     (lambda c: setattr(c, "end_outcome", codec.OUTCOME_TIMEOUT), "end_outcome"),
+    (lambda c: setattr(c, "end_layout", 3), "end_layout 3"),  # a chunk that does not end its episode
+    (lambda c: setattr(c, "end_movers", -1), "end_movers -1"),
 ])
 def test_decode_chunk_rejects_inconsistent_payloads(break_it, message):
     c = make_chunk(first_step=32, n=8)
@@ -105,11 +107,36 @@ def test_decode_chunk_rejects_an_end_outcome_or_position_that_does_not_fit(end_r
         codec.decode_chunk(codec.encode_chunk(c))
 
 
-def test_decode_chunk_refuses_the_previous_schema():
+@pytest.mark.parametrize("layout, movers", [(-1, -1), (0, 0), (7, 6), (104, 20), (2_000_000, 127)])
+def test_the_ending_chunks_layout_and_movers_decode_from_minus_one_up(layout, movers):
+    c = make_chunk(n=3, end_reason=codec.END_CRASH, end_layout=layout, end_movers=movers)
+    d = codec.decode_chunk(codec.encode_chunk(c))
+    assert (d.end_layout, d.end_movers) == (layout, movers)
+
+
+@pytest.mark.parametrize("layout, movers", [(-2, 0), (0, -2), (-5, -128)])
+def test_decode_chunk_rejects_an_end_layout_or_movers_below_minus_one(layout, movers):
+    c = make_chunk(n=3, end_reason=codec.END_GOAL, end_layout=layout, end_movers=movers)
+    with pytest.raises(codec.PayloadError, match=f"end_layout {layout}, end_movers {movers}"):
+        codec.decode_chunk(codec.encode_chunk(c))
+
+
+def test_decode_chunk_refuses_another_schema_number():
     payload = bytearray(codec.encode_chunk(make_chunk(n=2)))
-    payload[8:10] = (1).to_bytes(2, "big")
-    with pytest.raises(codec.PayloadError, match="schema 1, expected 2"):
+    payload[8:10] = (2).to_bytes(2, "big")
+    with pytest.raises(codec.PayloadError, match="schema 2, expected 3"):
         codec.decode_chunk(bytes(payload))
+
+
+def test_decode_chunk_names_both_schemas_for_a_chunk_of_a_producer_built_before_v3():
+    n, obs_dim = 2, 371
+    v3 = codec.encode_chunk(make_chunk(n=n, obs_dim=obs_dim, end_reason=codec.END_GOAL))
+    # v2 is v3 without end_layout (int32) and end_movers (int8) after end_position, under its
+    # own type fingerprint and schema 2.
+    layout_at = 8 + struct.calcsize(">hqqqqiiihhi") + n * obs_dim * 4 + 4 * n * 12 + 3 * n + 2 + 12
+    v2 = bytes.fromhex("2c3324d72372f9d6") + (2).to_bytes(2, "big") + v3[10:layout_at] + v3[layout_at + 5:]
+    with pytest.raises(codec.PayloadError, match=r"rollout_chunk schema 2, expected 3 \(its producer was built"):
+        codec.decode_chunk(v2)
 
 
 def test_decode_chunk_rejects_wrong_obs_dim_truncation_and_trailing_bytes():

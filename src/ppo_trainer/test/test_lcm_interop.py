@@ -67,6 +67,8 @@ def test_cpp_signed_chunks_verify_and_decode_in_python(key_file):
     assert chunks[-1].end_reason == codec.END_TIME_LIMIT and chunks[-1].truncated[-1]
     assert chunks[-1].outcome == "timeout" and chunks[-1].end_position == (12.5, -0.75, 2.25)
     assert [c.end_outcome for c in chunks[:-1]] == [codec.OUTCOME_NONE] * 2
+    assert (chunks[-1].end_layout, chunks[-1].end_movers) == (9, 6)
+    assert [(c.end_layout, c.end_movers) for c in chunks[:-1]] == [(0, 0)] * 2
     assert {(c.producer_id, c.run_id, c.episode_id, c.policy_version) for c in chunks} == {(5, 77, 7, 3)}
 
 

@@ -1,5 +1,6 @@
-"""Training's logs: episodes.csv's outcome split and end position come from the chunk that ends
-each episode; a resume after a kill leaves updates.csv without a hole and no torn line."""
+"""Training's logs: episodes.csv's outcome split, end position, layout and movers come from the
+chunk that ends each episode; a resume after a kill leaves updates.csv without a hole and no torn
+line, and gives a log of an older trainer the current columns."""
 
 import csv
 
@@ -10,14 +11,15 @@ from ppo_trainer.run_check import check_updates
 from ppo_trainer.train_log import EPISODE_COLUMNS, UPDATE_COLUMNS, TrainLog
 
 
-def test_episodes_csv_names_each_outcome_and_end_position(tmp_path):
+def test_episodes_csv_names_each_outcome_end_position_layout_and_movers(tmp_path):
     sb = SegmentBuilder(obs_dim=369, context_len=0)
     ends = [(codec.END_CRASH, 3, (4.0, -1.5, 0.25)), (codec.END_OUT_OF_BOUNDS, 8, (9.5, 0.5, 5.02)),
             (codec.END_GOAL, 1, (28.4, 0.1, 1.5)), (codec.END_TIME_LIMIT, 10, (3.0, 0.0, 1.4)),
             (codec.END_PRODUCER, 0, (2.0, 0.0, 1.5))]
-    for episode, (reason, outcome, position) in enumerate(ends):
+    worlds = [(0, 0), (7, 6), (101, 4), (-1, -1), (3, 0)]  # (layout, movers); -1: the producer does not know
+    for episode, ((reason, outcome, position), (layout, movers)) in enumerate(zip(ends, worlds)):
         sb.add(make_chunk(n=4, episode_id=episode, sequence=episode, end_reason=reason, end_outcome=outcome,
-                          end_position=position), True)
+                          end_position=position, end_layout=layout, end_movers=movers), True)
     log = TrainLog(str(tmp_path))
     for ep in sb.pop_finished():
         log.log_episode(ep, update=1, wall_s=2.0)
@@ -28,6 +30,7 @@ def test_episodes_csv_names_each_outcome_and_end_position(tmp_path):
     assert [r["outcome"] for r in rows] == ["crashed_tilt", "out_roof", "success", "timeout", "producer"]
     assert [r["success"] for r in rows] == ["0", "0", "1", "0", "0"]
     assert [(float(r["end_x"]), float(r["end_y"]), float(r["end_z"])) for r in rows] == [p for _, _, p in ends]
+    assert [(int(r["layout"]), int(r["movers"])) for r in rows] == worlds
 
 
 def _update_row(update: int) -> dict:
@@ -86,3 +89,22 @@ def test_a_torn_episode_line_is_cut_before_the_next_row(tmp_path):
     with open(tmp_path / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert [r["episode_id"] for r in rows] == ["0", "1"] and all(None not in r.values() for r in rows)
+
+
+def test_resume_gives_an_episode_log_of_an_older_trainer_the_current_columns(tmp_path):
+    old = [c for c in EPISODE_COLUMNS if c not in ("layout", "movers")]  # episodes.csv before them
+    with open(tmp_path / "episodes.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=old)
+        w.writeheader()
+        w.writerow({c: 0 for c in old} | {"episode_id": 4, "outcome": "success", "curriculum_stage": 2})
+    sb = SegmentBuilder(obs_dim=369, context_len=0)
+    sb.add(make_chunk(n=4, episode_id=5, end_reason=codec.END_GOAL, end_layout=8, end_movers=6), True)
+    log = TrainLog(str(tmp_path), resume_after_update=1)
+    log.log_episode(sb.pop_finished()[0], update=2, wall_s=2.0)
+    log.close()
+    with open(tmp_path / "episodes.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert all(list(r.keys()) == EPISODE_COLUMNS and None not in r.values() for r in rows)
+    assert [(r["episode_id"], r["outcome"], r["curriculum_stage"]) for r in rows] == [("4", "success", "2"),
+                                                                                      ("5", "success", "0")]
+    assert [(r["layout"], r["movers"]) for r in rows] == [("", ""), ("8", "6")]

@@ -212,6 +212,9 @@ void RolloutWorker::endEpisode(int i, lcmp::EndReason reason, float bootstrap_va
   lcmp::EpisodeEnd end;
   end.outcome = by_sim ? static_cast<int8_t>(m.outcome) : 0;
   end.position_m = {static_cast<float>(m.end_m.x()), static_cast<float>(m.end_m.y()), static_cast<float>(m.end_m.z())};
+  end.layout = m.layout_id;
+  // The env is reset only by the next batch step: its layout is still the ended episode's.
+  end.movers = static_cast<int8_t>(batch_->env(i).layout().movers.size());
   w.endEpisode(reason, bootstrap_value, end);
   if (!had_steps) return;
   ++stats_.episodes;

@@ -16,6 +16,7 @@
 #include "dual_memory_policy/weight_file.hpp"
 #include "episodes_csv.hpp"
 #include "uav_nav_lcm/envelope.hpp"
+#include "uav_sim/layout.hpp"
 #include "worker.hpp"
 
 namespace {
@@ -448,16 +449,26 @@ TEST(RolloutWorker, test_a_fixed_episode_list_is_flown_once_each_and_reported_pe
   EXPECT_EQ(e.stats.outcomes, outcomes);
 }
 
-TEST(RolloutWorker, test_the_episode_ending_chunk_carries_the_rows_outcome_and_end_position) {
-  const Evaluated e = evaluate(evalParams(3, 4));
+TEST(RolloutWorker, test_the_episode_ending_chunk_carries_the_rows_outcome_end_position_layout_and_movers) {
+  WorkerParams p = evalParams(3, 4);  // layouts 0, 7, 101, 0: static, dynamic, unseen dynamic
+  p.sim.world.moving_obstacle_count = 4;  // not the default 6
+  const Evaluated e = evaluate(p);
   ASSERT_EQ(e.rows.size(), 4u);
   const auto episodes = byEpisode(e.chunks);
+  std::set<int> movers_seen;
   for (const EpisodeRow& r : e.rows) {
     const auto it = episodes.find(r.episode_id);
     ASSERT_NE(it, episodes.end());
     const uavnav::rollout_chunk& last = it->second.back();
     EXPECT_EQ(last.end_outcome, static_cast<int8_t>(r.summary.outcome));
     for (int k = 0; k < 3; ++k) EXPECT_EQ(last.end_position[k], static_cast<float>(r.summary.end_m[k]));
+    EXPECT_EQ(last.end_layout, r.summary.layout_id);
+    EXPECT_EQ(last.end_movers, uav_sim::isDynamicLayout(r.summary.layout_id) ? 4 : 0) << "layout " << r.summary.layout_id;
+    movers_seen.insert(last.end_movers);
+    for (auto c = it->second.begin(); c + 1 != it->second.end(); ++c) {
+      EXPECT_EQ(c->end_layout, 0);
+      EXPECT_EQ(c->end_movers, 0);
+    }
     int steps = 0;
     float reward = 0.0f;
     for (const auto& c : it->second) {
@@ -467,6 +478,7 @@ TEST(RolloutWorker, test_the_episode_ending_chunk_carries_the_rows_outcome_and_e
     EXPECT_EQ(steps, static_cast<int>(r.summary.steps));
     EXPECT_NEAR(reward, r.summary.reward.total(), 1e-3 * (1.0 + std::abs(reward)));
   }
+  EXPECT_EQ(movers_seen, (std::set<int>{0, 4}));
 }
 
 TEST(RolloutWorker, test_evaluation_is_reproducible_and_any_env_count_flies_the_same_episodes) {

@@ -103,6 +103,9 @@ bool ChunkWriter::endEpisode(EndReason reason, float bootstrap_value, const Epis
   for (const float x : end.position_m) {
     if (!std::isfinite(x)) throw std::invalid_argument("ChunkWriter: non-finite end position");
   }
+  if (end.layout < -1 || end.movers < -1) {
+    throw std::invalid_argument("ChunkWriter: end layout and movers must be >= -1 (-1: unknown)");
+  }
   if (held_ == 0) {
     in_episode_ = false;
     ended_by_flag_ = false;
@@ -146,6 +149,10 @@ void ChunkWriter::emit(float bootstrap_value, EndReason reason, const EpisodeEnd
   chunk_.end_reason = static_cast<int8_t>(reason);
   chunk_.end_outcome = end.outcome;
   for (int k = 0; k < 3; ++k) chunk_.end_position[k] = end.position_m[static_cast<std::size_t>(k)];
+  // Like end_outcome, 0 on a chunk that does not end the episode (EpisodeEnd says -1: unknown).
+  const bool ends = reason != EndReason::kNone;
+  chunk_.end_layout = ends ? end.layout : 0;
+  chunk_.end_movers = ends ? end.movers : int8_t{0};
   chunk_.bootstrap_value = bootstrap_value;
   chunk_.sequence = sequence_->next();
   sink_(chunk_);

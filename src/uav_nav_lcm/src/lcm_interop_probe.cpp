@@ -3,7 +3,7 @@
 //     publishes STEPS steps of one episode (ending by time limit) through ChunkWriter and
 //     LcmChunkPublisher; obs[t][j] = t + j / 1000, u = (t, -t, 0.5, 0.25) / 100, value = t,
 //     log_prob = -t, reward = 0.5 t, LSTM h before step t = t, c = -t (lstm_dim 128); it ends
-//     with outcome 10 (timeout) at (12.5, -0.75, 2.25).
+//     with outcome 10 (timeout) at (12.5, -0.75, 2.25) on layout 9 with 6 movers.
 //   lcm_interop_probe announce URL PREFIX KEYFILE PRODUCER_ID TIMEOUT_S
 //     waits for one accepted policy_announce and prints it as one JSON line.
 #include <chrono>
@@ -60,7 +60,8 @@ int publishChunks(char** argv) {
     if (t % uav_nav_lcm::kMaxChunkSteps == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   // Outcome 10 = uav_sim::EpisodeOutcome::kTimeout.
-  writer.endEpisode(uav_nav_lcm::EndReason::kTimeLimit, 1234.5f, uav_nav_lcm::EpisodeEnd{10, {12.5f, -0.75f, 2.25f}});
+  writer.endEpisode(uav_nav_lcm::EndReason::kTimeLimit, 1234.5f,
+                    uav_nav_lcm::EpisodeEnd{10, {12.5f, -0.75f, 2.25f}, 9, 6});
   std::cout << "{\"published\": " << pub.published() << ", \"failures\": " << pub.failures() << "}" << std::endl;
   return pub.failures() == 0 ? 0 : 1;
 }

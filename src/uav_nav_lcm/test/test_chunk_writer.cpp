@@ -65,7 +65,7 @@ TEST(ChunkWriter, test_seventy_steps_give_chunks_of_32_32_6_with_sequences_and_b
     w.addStep(s);
   }
   ASSERT_EQ(rec.chunks.size(), 2u);  // the second full chunk waits for step 64's value
-  EXPECT_TRUE(w.endEpisode(EndReason::kTimeLimit, 123.0f, EpisodeEnd{kTimeout, {4.5f, -0.25f, 1.5f}}));
+  EXPECT_TRUE(w.endEpisode(EndReason::kTimeLimit, 123.0f, EpisodeEnd{kTimeout, {4.5f, -0.25f, 1.5f}, 7, 6}));
   ASSERT_EQ(rec.chunks.size(), 3u);
   const int sizes[] = {32, 32, 6};
   for (int i = 0; i < 3; ++i) {
@@ -93,6 +93,12 @@ TEST(ChunkWriter, test_seventy_steps_give_chunks_of_32_32_6_with_sequences_and_b
   EXPECT_EQ(rec.chunks[2].end_position[0], 4.5f);
   EXPECT_EQ(rec.chunks[2].end_position[1], -0.25f);
   EXPECT_EQ(rec.chunks[2].end_position[2], 1.5f);
+  for (int i = 0; i < 2; ++i) {  // chunks that do not end the episode carry 0, like end_outcome
+    EXPECT_EQ(rec.chunks[static_cast<std::size_t>(i)].end_layout, 0);
+    EXPECT_EQ(rec.chunks[static_cast<std::size_t>(i)].end_movers, 0);
+  }
+  EXPECT_EQ(rec.chunks[2].end_layout, 7);
+  EXPECT_EQ(rec.chunks[2].end_movers, 6);
   EXPECT_EQ(rec.chunks[2].schema_version, uav_nav_lcm::kChunkSchemaVersion);
   EXPECT_LT(uav_nav_lcm::encodeChunk(rec.chunks[0]).size(), 60000u);
 }
@@ -200,6 +206,23 @@ TEST(ChunkWriter, test_end_outcome_is_required_for_a_simulator_end_and_refused_f
   EXPECT_EQ(rec.chunks.size(), 1u);
 }
 
+TEST(ChunkWriter, test_end_layout_and_movers_below_minus_one_are_refused) {
+  Recorder rec;
+  ChunkWriter w = makeWriter(&rec);
+  StepSource src;
+  w.beginEpisode(8);
+  StepRecord s = src.at(0);
+  s.terminated = true;
+  w.addStep(s);
+  EXPECT_THROW(w.endEpisode(EndReason::kReachedGoal, 0.0f, EpisodeEnd{kSuccess, {}, -2, 0}), std::invalid_argument);
+  EXPECT_THROW(w.endEpisode(EndReason::kReachedGoal, 0.0f, EpisodeEnd{kSuccess, {}, 3, -2}), std::invalid_argument);
+  EXPECT_TRUE(rec.chunks.empty());
+  EXPECT_TRUE(w.endEpisode(EndReason::kReachedGoal, 0.0f, EpisodeEnd{kSuccess, {}, 3, 0}));
+  ASSERT_EQ(rec.chunks.size(), 1u);
+  EXPECT_EQ(rec.chunks[0].end_layout, 3);
+  EXPECT_EQ(rec.chunks[0].end_movers, 0);
+}
+
 TEST(ChunkWriter, test_truncation_needs_finite_bootstrap_and_producer_end_marks_truncated) {
   Recorder rec;
   ChunkWriter w = makeWriter(&rec);
@@ -212,6 +235,8 @@ TEST(ChunkWriter, test_truncation_needs_finite_bootstrap_and_producer_end_marks_
   EXPECT_EQ(rec.chunks[0].truncated[0], 1);
   EXPECT_EQ(rec.chunks[0].end_outcome, 0);
   EXPECT_EQ(rec.chunks[0].end_position[0], 3.0f);
+  EXPECT_EQ(rec.chunks[0].end_layout, -1);  // EpisodeEnd's default: unknown
+  EXPECT_EQ(rec.chunks[0].end_movers, -1);
   EXPECT_EQ(rec.chunks[0].bootstrap_value, 5.0f);
   EXPECT_THROW(w.addStep(src.at(1)), std::logic_error);  // no episode
 }

@@ -86,7 +86,9 @@ ExperienceStream::Joined ExperienceStream::observe(const StepOutcome* outcome) {
   last_value_ = p.value;
   spare_ = std::move(*pending_);
   pending_.reset();
-  end_ = lcmp::EpisodeEnd{static_cast<int8_t>(outcome->outcome), outcome->position_m};
+  // The episode message names the layout but not how many movers its world has (the
+  // simulator's mover count is its own configuration): end_movers says unknown.
+  end_ = lcmp::EpisodeEnd{static_cast<int8_t>(outcome->outcome), outcome->position_m, outcome->layout_id, -1};
   if (rec.terminated) {
     writer_->endEpisode(lcmp::simulatorEndReason(*outcome), 0.0f, end_);
     writer_episode_.reset();

@@ -48,6 +48,7 @@ struct StepOutcome {
   // episode) and the vehicle position of the observation (odometry pose, m).
   uint8_t outcome = 0;
   std::array<float, 3> position_m{};
+  int32_t layout_id = -1;  // EpisodeStep.layout_id, the simulator's layout of the episode
 };
 
 struct StreamCounters {

@@ -50,6 +50,7 @@ EpisodeMessage episodeMessage(const uav_nav_msgs::EpisodeStep& m) {
   o.reached_goal = m.reached_goal;
   o.out_of_bounds = m.out_of_bounds;
   o.outcome = m.outcome;
+  o.layout_id = m.layout_id;
   return e;
 }
 

@@ -21,7 +21,7 @@ from ppo_trainer.observation import OBS_DIM
 from uavnav import policy_announce, policy_blob_piece, producer_status, rollout_chunk, signed_envelope
 
 SCHEMA_VERSION = 1  # signed_envelope and policy_announce
-CHUNK_SCHEMA_VERSION = 2  # rollout_chunk (v2: end_outcome, end_position)
+CHUNK_SCHEMA_VERSION = 3  # rollout_chunk (v2: end_outcome, end_position; v3: end_layout, end_movers)
 TAG_BYTES = 32
 MAX_CHUNK_STEPS = 32
 ACT_DIM = 4
@@ -54,10 +54,13 @@ def outcome_name(end_reason: int, end_outcome: int) -> str:
 
 _ENV_FINGERPRINT = signed_envelope._get_packed_fingerprint()
 _CHUNK_FINGERPRINT = rollout_chunk._get_packed_fingerprint()
+# rollout_chunk v2's fingerprint (lcm-gen's, from the .lcm before end_layout and end_movers): a
+# producer built before v3 is told apart from a foreign message and refused by its schema.
+_CHUNK_V2_FINGERPRINT = bytes.fromhex("2c3324d72372f9d6")
 # schema, producer, run, episode, sequence, first_step, memory_start, policy_version, n, obs_dim, obs_length
 _CHUNK_HEAD = struct.Struct(">hqqqqiiihhi")
-# end_reason, end_outcome, end_position[3], lstm_dim
-_CHUNK_END = struct.Struct(">bbfffh")
+# end_reason, end_outcome, end_position[3], end_layout, end_movers, lstm_dim
+_CHUNK_END = struct.Struct(">bbfffibh")
 _ENV_HEAD = struct.Struct(">hiqi")  # schema_version, key_id, session_id, payload_length
 _SESSION = struct.Struct(">q")
 
@@ -184,6 +187,10 @@ class Chunk:
     end_reason: int = END_NONE
     end_outcome: int = OUTCOME_NONE  # OUTCOME_NAMES index when the chunk ends the episode
     end_position: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # map (m), after the last step
+    # When the chunk ends the episode: its uav_sim layout id and the moving obstacles in its world
+    # (-1 each when the producer does not know); 0 otherwise.
+    end_layout: int = 0
+    end_movers: int = 0
     lstm_h: Optional[np.ndarray] = None  # (H,) before the first step, None without an LSTM
     lstm_c: Optional[np.ndarray] = None
     bootstrap_value: float = math.nan
@@ -226,6 +233,7 @@ def encode_chunk(c: Chunk) -> bytes:
     m.end_reason = c.end_reason
     m.end_outcome = c.end_outcome
     m.end_position = [float(x) for x in c.end_position]
+    m.end_layout, m.end_movers = c.end_layout, c.end_movers
     h = np.zeros(0, np.float32) if c.lstm_h is None else np.asarray(c.lstm_h, dtype=np.float32)
     cc = np.zeros(0, np.float32) if c.lstm_c is None else np.asarray(c.lstm_c, dtype=np.float32)
     m.lstm_dim = int(h.shape[0])
@@ -242,6 +250,9 @@ def decode_chunk(payload: bytes, obs_dim: int = OBS_DIM) -> Chunk:
     thread. test_lcm.py checks it against the generated encoder, test_lcm_interop.py against
     the C++ one."""
     size = len(payload)
+    if payload[:8] == _CHUNK_V2_FINGERPRINT:
+        raise PayloadError(f"rollout_chunk schema 2, expected {CHUNK_SCHEMA_VERSION} "
+                           "(its producer was built before end_layout and end_movers)")
     if size < 8 + _CHUNK_HEAD.size or payload[:8] != _CHUNK_FINGERPRINT:
         raise PayloadError("not a rollout_chunk (type fingerprint mismatch or too short)")
     (schema, producer_id, run_id, episode_id, sequence, first_step, memory_start, policy_version,
@@ -267,7 +278,7 @@ def decode_chunk(payload: bytes, obs_dim: int = OBS_DIM) -> Chunk:
     pos += 4 * n_floats
     flags = np.frombuffer(payload, dtype=np.int8, count=3 * n, offset=pos) != 0
     pos += 3 * n
-    reason, end_outcome, ex, ey, ez, lstm_dim = _CHUNK_END.unpack_from(payload, pos)
+    reason, end_outcome, ex, ey, ez, end_layout, end_movers, lstm_dim = _CHUNK_END.unpack_from(payload, pos)
     pos += _CHUNK_END.size
     if lstm_dim < 0:
         raise PayloadError(f"lstm_dim {lstm_dim} < 0")
@@ -305,11 +316,19 @@ def decode_chunk(payload: bytes, obs_dim: int = OBS_DIM) -> Chunk:
         raise PayloadError(f"end_outcome {end_outcome} does not belong to end_reason {reason}")
     if not all(math.isfinite(x) for x in (ex, ey, ez)):
         raise PayloadError("non-finite end_position")
+    if reason == END_NONE:
+        layout_ok = end_layout == 0 and end_movers == 0
+    else:
+        layout_ok = end_layout >= -1 and end_movers >= -1
+    if not layout_ok:
+        raise PayloadError(f"end_layout {end_layout}, end_movers {end_movers} do not fit end_reason {reason} "
+                           "(each >= -1 on the chunk that ends the episode, 0 on the others)")
     return Chunk(producer_id=producer_id, run_id=run_id, episode_id=episode_id, sequence=sequence,
                  first_step=first_step, memory_start=memory_start, policy_version=policy_version,
                  obs=obs, u=u, log_prob=log_prob, value=value, reward=reward, reward_terms=terms,
                  collided=collided, terminated=terminated, truncated=truncated, end_reason=reason,
-                 end_outcome=end_outcome, end_position=(ex, ey, ez), lstm_h=lstm_h, lstm_c=lstm_c, bootstrap_value=0.0 if terminated[-1] else float(bootstrap))
+                 end_outcome=end_outcome, end_position=(ex, ey, ez), end_layout=end_layout, end_movers=end_movers,
+                 lstm_h=lstm_h, lstm_c=lstm_c, bootstrap_value=0.0 if terminated[-1] else float(bootstrap))
 
 
 # ----- policy announce -----

@@ -75,6 +75,8 @@ class EpisodeRecord:
     end_reason: int
     outcome: str  # lcm_codec.outcome_name: "success", "crashed_floor", ..., "timeout", "producer"
     end_position: Tuple[float, float, float]  # map (m), after the last step
+    layout: int  # uav_sim layout id, -1 unknown to the producer
+    movers: int  # moving obstacles in the episode's world, -1 unknown to the producer
     complete: bool  # every step from 0 was seen (no gap)
     policy_version: int
 
@@ -174,7 +176,8 @@ class SegmentBuilder:
                 producer_id=pid, run_id=run, episode_id=chunk.episode_id, length=ep.length,
                 raw_return=ep.raw_return, terms=ep.terms.copy(), collisions=ep.collisions,
                 success=chunk.end_reason == END_GOAL, end_reason=chunk.end_reason,
-                outcome=chunk.outcome, end_position=chunk.end_position, complete=ep.complete, policy_version=chunk.policy_version))
+                outcome=chunk.outcome, end_position=chunk.end_position, layout=chunk.end_layout,
+                movers=chunk.end_movers, complete=ep.complete, policy_version=chunk.policy_version))
             del self._episodes[key]
         return joined
 

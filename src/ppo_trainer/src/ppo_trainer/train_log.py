@@ -4,7 +4,8 @@ the checkpoint's update are dropped (they are redone), episode rows are kept (th
 A kill can land between the checkpoint and its row, or inside a row: on resume a torn last line
 is cut from both files, an incomplete update row is dropped, and the checkpoint's own row (the
 checkpoint carries it) is put back if the file lacks it, so updates.csv counts 1..N without a
-hole (scripts/chaos_train.sh checks it). `scripts/plot_training.py` turns them into curves.
+hole (scripts/chaos_train.sh checks it). A log an older trainer wrote gets the current columns
+(empty in its old rows). `scripts/plot_training.py` turns them into curves.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ UPDATE_COLUMNS: List[str] = [
 EPISODE_COLUMNS: List[str] = [
     "wall_s", "update", "producer_id", "run_id", "episode_id", "policy_version", "length",
     "raw_return", "goal", "collision", "stability", "smoothness", "progress", "collisions",
-    "success", "end_reason", "outcome", "end_x", "end_y", "end_z", "complete", "curriculum_stage",
+    "success", "end_reason", "outcome", "end_x", "end_y", "end_z", "layout", "movers", "complete",
+    "curriculum_stage",
 ]
 TERM_NAMES = ("goal", "collision", "stability", "smoothness", "progress")
 
@@ -54,10 +56,30 @@ def _cut_torn_tail(path: str) -> None:
             f.truncate(data.rfind(b"\n") + 1)
 
 
+def _adopt_columns(path: str, columns: List[str]) -> None:
+    """A log an older trainer wrote under other columns (episodes.csv before layout and movers)
+    is rewritten under the current header before rows are appended: its rows keep their values,
+    the columns they lack stay empty."""
+    if not os.path.exists(path) or os.path.getsize(path) == 0:
+        return
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames == columns:
+            return
+        rows = list(reader)
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
 class _CsvFile:
     def __init__(self, path: str, columns: List[str]) -> None:
         self.columns = columns
         _cut_torn_tail(path)
+        _adopt_columns(path, columns)
         new = not os.path.exists(path) or os.path.getsize(path) == 0
         self._f = open(path, "a", newline="")
         self._w = csv.DictWriter(self._f, fieldnames=columns, extrasaction="raise")
@@ -120,8 +142,8 @@ class TrainLog:
             "wall_s": wall_s, "update": update, "producer_id": ep.producer_id, "run_id": ep.run_id,
             "episode_id": ep.episode_id, "policy_version": ep.policy_version, "length": ep.length,
             "raw_return": ep.raw_return, "collisions": ep.collisions, "success": ep.success,
-            "end_reason": ep.end_reason, "outcome": ep.outcome, "complete": ep.complete,
-            "curriculum_stage": stage}
+            "end_reason": ep.end_reason, "outcome": ep.outcome, "layout": ep.layout, "movers": ep.movers,
+            "complete": ep.complete, "curriculum_stage": stage}
         row.update(zip(("end_x", "end_y", "end_z"), (float(x) for x in ep.end_position)))
         row.update({name: float(ep.terms[i]) for i, name in enumerate(TERM_NAMES)})
         self._episodes.write(row)

@@ -2,10 +2,12 @@
 
     python -m ppo_trainer.train_summary RUN_DIR [--windows 8]
 
-The run is cut into equal windows of training steps; per window: episodes, success rate, mean
-return and progress term, collisions per episode, the split of episode endings, and the policy
-entropy at the window's last update, and the curriculum's goal radii and mover speeds during the window. This is the table
-docs/training.md quotes for each probe.
+The run is cut into equal windows of training steps; per window: episodes, success rate (and,
+when episodes.csv has the movers column, the success rate and episode count of the episodes
+without moving obstacles and of those with some; episodes whose mover count is unknown are in
+neither), mean return and progress term, collisions per episode, the split of episode endings,
+and the policy entropy at the window's last update, and the curriculum's goal radii and mover
+speeds during the window. This is the table docs/training.md quotes for each probe.
 """
 
 from __future__ import annotations
@@ -31,6 +33,23 @@ def _mean(xs: List[float]) -> float:
     return sum(xs) / len(xs) if xs else math.nan
 
 
+def _success(eps: List[Dict[str, str]]) -> str:
+    n = len(eps)
+    return f"{100.0 * sum(1 for e in eps if int(e['end_reason']) == END_GOAL) / n:.1f}" if n else "-"
+
+
+def _movers(e: Dict[str, str]) -> int:
+    """An episode's mover count; -1 where its producer did not know it or the row predates the
+    column (a log resumed by a newer trainer leaves it empty)."""
+    return int(e["movers"]) if e.get("movers") else -1
+
+
+def _split(eps: List[Dict[str, str]]) -> List[str]:
+    """Success % (episodes) of the episodes without movers and of those with movers."""
+    groups = ([e for e in eps if _movers(e) == 0], [e for e in eps if _movers(e) > 0])
+    return [f"{_success(g)} ({len(g)})" for g in groups]
+
+
 def _stages(ups: List[Dict[str, str]], column: str, own: float) -> str:
     """A curriculum column's values during a window ("-" where producers flew their own)."""
     values: List[float] = []
@@ -47,6 +66,7 @@ def summarise(run_dir: str, windows: int = 8) -> str:
     episodes = _read(os.path.join(logs, "episodes.csv"))
     if not updates:
         raise ValueError(f"{logs}/updates.csv has no update yet")
+    has_movers = bool(episodes) and "movers" in episodes[0]  # older logs lack the column
     step_of_update = {int(u["update"]): int(u["training_step"]) for u in updates}
     total = max(step_of_update.values())
     width = max(1, math.ceil(total / windows))
@@ -60,8 +80,8 @@ def summarise(run_dir: str, windows: int = 8) -> str:
         ends = {r: sum(1 for e in eps if int(e["end_reason"]) == r) for r in END_REASONS}
         n = len(eps)
         rows.append([
-            f"{lo / 1000:.0f}k-{hi / 1000:.0f}k", str(n),
-            f"{100.0 * ends[END_GOAL] / n:.1f}" if n else "-",
+            f"{lo / 1000:.0f}k-{hi / 1000:.0f}k", str(n), _success(eps),
+            *(_split(eps) if has_movers else []),
             f"{_mean([float(e['raw_return']) for e in eps]):.0f}" if n else "-",
             f"{_mean([float(e['progress']) for e in eps]):.0f}" if n else "-",
             f"{_mean([float(e['collisions']) for e in eps]):.2f}" if n else "-",
@@ -70,7 +90,9 @@ def summarise(run_dir: str, windows: int = 8) -> str:
             _stages(ups, "goal_radius_m", 0.0),
             _stages(ups, "mover_speed_mps", -1.0),
         ])
-    head = ["steps", "episodes", "success %", "return", "progress", "collisions/ep",
+    head = ["steps", "episodes", "success %",
+            *(["success % no movers (episodes)", "success % movers (episodes)"] if has_movers else []),
+            "return", "progress", "collisions/ep",
             "goal / crashed / out / time limit", "entropy", "goal radius (m)",
             "mover speed (m/s)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]

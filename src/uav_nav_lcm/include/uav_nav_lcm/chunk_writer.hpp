@@ -28,17 +28,19 @@
 namespace uav_nav_lcm {
 
 // rollout_chunk.schema_version (the envelope and the announce keep kSchemaVersion).
-constexpr int16_t kChunkSchemaVersion = 2;
+constexpr int16_t kChunkSchemaVersion = 3;
 constexpr int kActDim = 4;
 constexpr int kMaxChunkSteps = 32;
 
-// How an episode ended, carried by the chunk that ends it (rollout_chunk.end_outcome and
-// end_position). The outcome numbers are the simulator's (uav_sim::EpisodeOutcome); this library
-// passes them on and checks only that one is given for a simulator end (kReachedGoal ..
-// kTimeLimit) and none for kProducer.
+// How an episode ended, carried by the chunk that ends it (rollout_chunk.end_outcome,
+// end_position, end_layout and end_movers). The outcome numbers are the simulator's
+// (uav_sim::EpisodeOutcome); this library passes them on and checks only that one is given for
+// a simulator end (kReachedGoal .. kTimeLimit) and none for kProducer.
 struct EpisodeEnd {
   int8_t outcome = 0;
   std::array<float, 3> position_m{};  // vehicle position in map after the last step
+  int32_t layout = -1;  // the episode's uav_sim layout id, -1 unknown
+  int8_t movers = -1;   // moving obstacles in the episode's world, -1 unknown
 };
 
 // One control step: the observation, what the policy did with it, and the outcome.
@@ -99,9 +101,9 @@ class ChunkWriter {
 
   // Ends the episode after its last added step. bootstrap_value: V(observation after the last
   // step) for kTimeLimit/kProducer (must be finite), ignored for terminal reasons. kProducer
-  // marks the last step truncated. end: the outcome (non-zero unless kProducer, 0 for it) and
-  // the finite end position. Returns false if there was no step left to carry the end (e.g.
-  // right after flush()): the trainer then closes the episode by timeout.
+  // marks the last step truncated. end: the outcome (non-zero unless kProducer, 0 for it), the
+  // finite end position, layout and movers >= -1. Returns false if there was no step left to
+  // carry the end (e.g. right after flush()): the trainer then closes the episode by timeout.
   bool endEpisode(EndReason reason, float bootstrap_value, const EpisodeEnd& end);
 
   // Emits the steps held so far (bootstrap NaN): call when the step quota is used up.

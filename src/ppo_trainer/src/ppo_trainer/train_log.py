@@ -56,6 +56,16 @@ def _cut_torn_tail(path: str) -> None:
             f.truncate(data.rfind(b"\n") + 1)
 
 
+def _rewrite(path: str, columns: List[str], rows: List[Dict[str, Any]]) -> None:
+    """Replaces the file by these rows under this header (a temporary file, then a rename)."""
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
 def _adopt_columns(path: str, columns: List[str]) -> None:
     """A log an older trainer wrote under other columns (episodes.csv before layout and movers)
     is rewritten under the current header before rows are appended: its rows keep their values,
@@ -67,12 +77,7 @@ def _adopt_columns(path: str, columns: List[str]) -> None:
         if reader.fieldnames == columns:
             return
         rows = list(reader)
-    tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, path)
+    _rewrite(path, columns, rows)
 
 
 class _CsvFile:
@@ -112,12 +117,7 @@ def _drop_updates_after(path: str, last_update: int, last_row: Optional[Dict[str
     if last_row is not None and int(last_row["update"]) == last_update and \
             not any(int(r["update"]) == last_update for r in keep):
         keep.append({k: _fmt(last_row.get(k, "")) for k in UPDATE_COLUMNS})
-    tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=UPDATE_COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(keep)
-    os.replace(tmp, path)
+    _rewrite(path, UPDATE_COLUMNS, keep)
 
 
 class TrainLog:

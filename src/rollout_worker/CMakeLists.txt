@@ -22,7 +22,7 @@ endif()
 catkin_package()
 
 # The worker class and its parameters, shared by the executable and the tests.
-add_library(rollout_worker_lib STATIC src/worker.cpp src/params.cpp src/episodes_csv.cpp)
+add_library(rollout_worker_lib STATIC src/worker.cpp src/params.cpp src/episodes_csv.cpp src/demo_file.cpp)
 target_include_directories(rollout_worker_lib PUBLIC src ${catkin_INCLUDE_DIRS} ${YAML_INCLUDE_DIRS})
 target_include_directories(rollout_worker_lib SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS})
 target_link_libraries(rollout_worker_lib PUBLIC ${catkin_LIBRARIES} ${LCM_LIBRARY} ${YAML_LIBRARIES})

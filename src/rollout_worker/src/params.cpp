@@ -115,6 +115,16 @@ std::map<std::string, Setter> setters() {
     p.episodes = n;
   };
   str("episodes_csv", &WorkerParams::episodes_csv);
+  s["expert"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    if (!v.empty() && v != "oracle") bad(k, v, "must be oracle or empty");
+    p.expert = v;
+  };
+  s["expert_share"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const double f = toDouble(k, v);
+    if (!(f >= 0.0 && f <= 1.0)) bad(k, v, "must be in [0, 1]");
+    p.expert_share = f;
+  };
+  str("demo_out", &WorkerParams::demo_out);
   s["drop_fraction"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
     const double f = toDouble(k, v);
     if (f < 0.0 || f >= 1.0) bad(k, v, "must be in [0, 1)");
@@ -268,6 +278,13 @@ WorkerParams loadParams(int argc, const char* const* argv) {
   }
   if (p.episodes > 0 && p.weights.empty()) {
     throw std::invalid_argument("parameter episodes needs fixed weights (--weights): a trainer's versions change");
+  }
+  // An expert's actions are not the policy's: its steps must never reach a trainer either.
+  if (!p.expert.empty() && !p.deterministic) {
+    throw std::invalid_argument("parameter expert needs deterministic (and fixed weights): it records imitation data");
+  }
+  if (!p.demo_out.empty() && p.expert.empty()) {
+    throw std::invalid_argument("parameter demo_out needs an expert (--expert=oracle) to label the steps");
   }
   return p;
 }

@@ -42,6 +42,13 @@ struct WorkerParams {
   int64_t episodes = 0;
   // One CSV row per episode the simulator ended (docs/evaluation.md); empty = none.
   std::string episodes_csv;
+  // Imitation data (docs/imitation.md; needs deterministic): "oracle" labels every step with the
+  // privileged pilot's action (uav_sim/oracle_pilot.hpp), "" none. Each step flies the expert's
+  // action with probability expert_share, else the policy's mean (DAgger's mixture); demo_out
+  // (needs an expert) receives one record per step (demo_file.hpp).
+  std::string expert;
+  double expert_share = 1.0;
+  std::string demo_out;
   // Tests only: drop this fraction of the chunks before sending (seeded from seed and
   // producer_id), to exercise the trainer's liveness under loss. 0 in any real run.
   double drop_fraction = 0.0;

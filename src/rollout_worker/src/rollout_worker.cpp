@@ -5,6 +5,8 @@
 //   rollout_worker --weights policy.uavw --max_steps=100000 --print_stats   (fixed weights)
 //   rollout_worker --weights policy.uavw --deterministic --episodes=50 --layouts=0-5
 //       --episodes_csv=out.csv --print_stats   (evaluation: docs/evaluation.md; publishes nothing)
+//   rollout_worker --weights policy.uavw --deterministic --episodes=200 --layouts=0-11
+//       --expert=oracle --expert_share=0.5 --demo_out=demos.bin   (imitation data: docs/imitation.md)
 //
 // SIGINT/SIGTERM stop it cleanly: every episode in flight is ended (producer truncation) and
 // sent before it exits. While its quota is used up it says so on <prefix>STATUS (liveness,
@@ -23,6 +25,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "demo_file.hpp"
 #include "dual_memory_policy/weight_file.hpp"
 #include "episodes_csv.hpp"
 #include "params.hpp"
@@ -153,9 +156,13 @@ int main(int argc, char** argv) {
   rollout_worker::RolloutWorker::EpisodeSink episode_sink = [&csv](const rollout_worker::EpisodeRow& row) {
     if (csv) csv->write(row);
   };
+  std::unique_ptr<rollout_worker::DemoFile> demo;
+  rollout_worker::RolloutWorker::DemoSink demo_sink = [&demo](const rollout_worker::DemoRecord& r) {
+    if (demo) demo->write(r);
+  };
   std::unique_ptr<rollout_worker::RolloutWorker> worker_ptr;
   try {
-    worker_ptr = std::make_unique<rollout_worker::RolloutWorker>(p, sink, run_id, episode_sink);
+    worker_ptr = std::make_unique<rollout_worker::RolloutWorker>(p, sink, run_id, episode_sink, demo_sink);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rollout_worker: %s\n", e.what());
     return 2;
@@ -167,12 +174,15 @@ int main(int argc, char** argv) {
   if (fixed) {
     uav_nav_lcm::AnnounceInfo info;
     std::string error;
+    int obs_version = 0;
     if (!std::ifstream(p.weights)) {
       std::fprintf(stderr, "rollout_worker: cannot read weight file %s\n", p.weights.c_str());
       return 1;
     }
     try {
-      info.version = static_cast<int32_t>(dual_memory_policy::WeightFile::load(p.weights).config().policy_version);
+      const dual_memory_policy::WeightFile wf = dual_memory_policy::WeightFile::load(p.weights);
+      info.version = static_cast<int32_t>(wf.config().policy_version);
+      obs_version = wf.config().obs_version;
       info.sha256 = uav_nav_lcm::sha256File(p.weights);
     } catch (const std::exception& e) {  // the loader's message says what, not which file
       std::fprintf(stderr, "rollout_worker: %s: %s\n", p.weights.c_str(), e.what());
@@ -186,6 +196,22 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (publisher) publisher->setSession(p.session_id);
+    if (!p.demo_out.empty()) {
+      rollout_worker::DemoFileInfo di;
+      di.obs_version = obs_version;
+      const auto& k = p.sim.controller;
+      di.action_limits = {static_cast<float>(k.action_vx_max_mps), static_cast<float>(k.action_vy_max_mps),
+                          static_cast<float>(k.action_vz_max_mps), static_cast<float>(k.action_yaw_rate_max_radps)};
+      di.expert = p.expert;
+      di.expert_share = p.expert_share;
+      di.seed = p.seed;
+      try {
+        demo = std::make_unique<rollout_worker::DemoFile>(p.demo_out, di);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "rollout_worker: %s\n", e.what());
+        return 1;
+      }
+    }
   } else {
     receiver.subscribe(lc.get());
     if (p.weights_transport == "blob") {
@@ -304,8 +330,14 @@ int main(int argc, char** argv) {
     const int64_t steps = worker.stats().steps;
     worker.finish();
     printStatus(p, worker, publisher.get(), counts, elapsed_s, "done");
+    if (demo) {
+      demo->flush();
+      std::fprintf(stderr, "[rollout_worker %lld] %lld demonstration records (%lld steps flown by the expert) in %s\n",
+                   static_cast<long long>(p.producer_id), static_cast<long long>(demo->records()),
+                   static_cast<long long>(worker.stats().expert_steps), p.demo_out.c_str());
+    }
     if (p.print_stats) printStats(p, worker, publisher.get(), counts, steps, elapsed_s);
-  } catch (const std::exception& e) {  // the episodes CSV could not be written
+  } catch (const std::exception& e) {  // the episodes CSV or the demonstrations could not be written
     std::fprintf(stderr, "rollout_worker: %s\n", e.what());
     return 1;
   }

@@ -1,5 +1,6 @@
 #include "worker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -39,7 +40,8 @@ std::unique_ptr<uav_sim::BatchSimulator> makeBatch(const WorkerParams& p) {
 
 }  // namespace
 
-RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink)
+RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink,
+                             DemoSink demo_sink)
     : params_(params),
       sink_([this, s = std::move(sink)](const uavnav::rollout_chunk& c) {
         ++stats_.chunks;
@@ -48,7 +50,10 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
       run_id_(run_id),
       num_envs_(params.num_envs),
       sampler_(params.seed * 2654435761u + static_cast<uint64_t>(params.producer_id)),
-      sequence_(std::make_shared<lcmp::SequenceCounter>()) {
+      sequence_(std::make_shared<lcmp::SequenceCounter>()),
+      demo_sink_(std::move(demo_sink)),
+      mix_rng_(params.seed * 0xD1B54A32D192ED03ull + static_cast<uint64_t>(params.producer_id)),
+      expert_mix_(params.expert_share) {
   if (num_envs_ < 1) throw std::invalid_argument("num_envs must be >= 1");
   const auto& k = params_.sim.controller;
   limits_ = {static_cast<float>(k.action_vx_max_mps), static_cast<float>(k.action_vy_max_mps),
@@ -61,6 +66,15 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
   log_prob_.assign(n, 0.0f);
   metrics_.resize(n);
   episode_sink_ = std::move(episode_sink);
+  if (params_.expert == "oracle") {
+    const std::array<double, 4> limits{k.action_vx_max_mps, k.action_vy_max_mps, k.action_vz_max_mps,
+                                       k.action_yaw_rate_max_radps};
+    for (int i = 0; i < num_envs_; ++i) experts_.push_back(std::make_unique<uav_sim::OraclePilot>(params_.sim, limits));
+    expert_u_.resize(n);
+    expert_flew_.assign(n, 0);
+  } else if (!params_.expert.empty()) {
+    throw std::invalid_argument("unknown expert '" + params_.expert + "'");
+  }
   for (int i = 0; i < num_envs_; ++i) beginEpisode(i);  // no writers yet: the metrics only
   setpoints_ = uav_sim::BatchSimulator::Actions::Zero(num_envs_, 4);
 }
@@ -190,6 +204,17 @@ void RolloutWorker::policyStep() {
   policy_->step(obs_[0].data(), out_.data());
 }
 
+void RolloutWorker::labelStep(int i) {
+  const auto s = static_cast<size_t>(i);
+  const std::array<double, 4> sp = experts_[s]->act(batch_->env(i));
+  for (int j = 0; j < dmp::kActDim; ++j) {
+    const auto k = static_cast<size_t>(j);
+    expert_u_[s][k] = std::clamp(static_cast<float>(sp[k] / limits_[k]), -1.0f, 1.0f);
+  }
+  expert_flew_[s] = expert_mix_(mix_rng_) ? 1 : 0;
+  if (expert_flew_[s] != 0) u_[s] = expert_u_[s];
+}
+
 int64_t RolloutWorker::nextEpisodeId(int i) {
   return params_.episodes > 0 ? batch_->episodeIndex(i) : next_episode_id_++;
 }
@@ -197,6 +222,7 @@ int64_t RolloutWorker::nextEpisodeId(int i) {
 void RolloutWorker::beginEpisode(int i) {
   const uav_sim::Simulator& sim = batch_->env(i);
   metrics_[static_cast<size_t>(i)].begin(sim.episode(), sim.state(), 1.0 / params_.sim.control_rate_hz);
+  if (!experts_.empty()) experts_[static_cast<size_t>(i)]->beginEpisode(sim);
   if (!writers_.empty()) {
     writers_[static_cast<size_t>(i)].beginEpisode(nextEpisodeId(i));
   }
@@ -249,6 +275,7 @@ int RolloutWorker::tick() {
       continue;
     }
     u_[s] = params_.deterministic ? out_[s].mean : sampler_.sample(out_[s]);
+    if (!experts_.empty()) labelStep(i);
     log_prob_[s] = dmp::gaussianLogProb(u_[s], out_[s].mean, out_[s].log_std);
     const dmp::Action sp = dmp::actionToSetpoint(u_[s], limits_);
     for (int j = 0; j < dmp::kActDim; ++j) setpoints_(i, j) = sp[static_cast<size_t>(j)];
@@ -280,6 +307,22 @@ int RolloutWorker::tick() {
       rec.lstm_h = h_before_.data() + s * static_cast<size_t>(lstm_dim_);
       rec.lstm_c = c_before_.data() + s * static_cast<size_t>(lstm_dim_);
     }
+    if (demo_sink_ && !experts_.empty()) {
+      DemoRecord d;
+      d.episode_id = writers_[s].episodeId();
+      d.step = static_cast<int32_t>(writers_[s].episodeStep());
+      d.layout = batch_->env(i).episode().layout_id;
+      d.obs = obs_[s].data();
+      d.expert_u = expert_u_[s];
+      d.taken_u = u_[s];
+      d.reward = rec.reward;
+      d.collided = info.collided;
+      d.terminated = info.terminated;
+      d.truncated = info.truncated;
+      d.expert_flew = expert_flew_[s] != 0;
+      demo_sink_(d);
+    }
+    if (!experts_.empty()) stats_.expert_steps += expert_flew_[s];
     writers_[s].addStep(rec);
     metrics_[s].addStep(info, batch_->env(i).state());
     stats_.collisions += info.collided ? 1 : 0;

@@ -30,11 +30,13 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "dual_memory_policy/observation.hpp"
 #include "dual_memory_policy/policy.hpp"
+#include "demo_file.hpp"
 #include "dual_memory_policy/sampler.hpp"
 #include "params.hpp"
 #include "uav_nav_lcm/announce_receiver.hpp"
@@ -42,6 +44,7 @@
 #include "uav_nav_lcm/producer_status.hpp"
 #include "uav_sim/batch_simulator.hpp"
 #include "uav_sim/episode_metrics.hpp"
+#include "uav_sim/oracle_pilot.hpp"
 
 namespace rollout_worker {
 
@@ -62,6 +65,7 @@ struct WorkerStats {
   std::array<int64_t, uav_sim::kNumEpisodeOutcomes> outcomes{};
   int64_t adoptions = 0;      // weight files taken into use
   int64_t refusals = 0;       // weight files refused (old weights kept)
+  int64_t expert_steps = 0;   // steps the expert flew (params.expert)
 };
 
 enum class AnnounceOutcome {
@@ -80,11 +84,14 @@ class RolloutWorker {
  public:
   using Sink = uav_nav_lcm::ChunkWriter::Sink;
   using EpisodeSink = std::function<void(const EpisodeRow&)>;
+  using DemoSink = std::function<void(const DemoRecord&)>;
 
   // Throws std::invalid_argument for bad parameters (layouts, sizes). params.episodes > 0 flies
   // that fixed list of episodes (episode j: layouts[j % L], seed + j) instead of endless ones.
-  // episode_sink (may be empty) receives every episode the simulator ends.
-  RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink = nullptr);
+  // episode_sink (may be empty) receives every episode the simulator ends; demo_sink (may be
+  // empty) every recorded step with the expert's label (params.expert set).
+  RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_id, EpisodeSink episode_sink = nullptr,
+                DemoSink demo_sink = nullptr);
   ~RolloutWorker();
   RolloutWorker(const RolloutWorker&) = delete;
   RolloutWorker& operator=(const RolloutWorker&) = delete;
@@ -126,6 +133,9 @@ class RolloutWorker {
   std::unique_ptr<Loaded> load(const uav_nav_lcm::AnnounceInfo& info, std::string* error) const;
   void buildObservations();
   void policyStep();  // memory (h, c) before the step saved, outputs in out_
+  // The expert's action for env i's state into expert_u_; with probability expert_share it
+  // replaces the policy's in u_.
+  void labelStep(int i);
   // Ends env i's episode in its writer and the statistics; the simulator's end (a terminal or
   // truncated last step) or kProducer.
   void endEpisode(int i, uav_nav_lcm::EndReason reason, float bootstrap_value);
@@ -162,6 +172,12 @@ class RolloutWorker {
   std::vector<float> log_prob_;                               // (N)
   std::vector<uav_sim::EpisodeMetrics> metrics_;              // (N) of the episode in flight
   EpisodeSink episode_sink_;
+  DemoSink demo_sink_;
+  std::vector<std::unique_ptr<uav_sim::OraclePilot>> experts_;  // (N) with params.expert, else empty
+  std::vector<dual_memory_policy::Action> expert_u_;            // (N)
+  std::vector<uint8_t> expert_flew_;                            // (N)
+  std::mt19937_64 mix_rng_;
+  std::bernoulli_distribution expert_mix_;
   uav_sim::BatchSimulator::Actions setpoints_;
   WorkerStats stats_;
 };

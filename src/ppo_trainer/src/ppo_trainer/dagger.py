@@ -1,0 +1,148 @@
+"""DAgger from the privileged oracle (docs/imitation.md): each iteration the current student
+flies fixed episodes through the rollout worker while the oracle labels every step (a step flies
+the oracle's action with probability `share`, else the student's mean), the labelled steps join
+the data set, and the student is cloned again on all of it (ppo_trainer.imitation).
+
+    python -m ppo_trainer.dagger --run runs/dagger [--init start.uavw | --variant dual]
+        [--iterations 5] [--shares 1,0.5,0.25,0] [--episodes 96] [--layouts 0-11,200-399]
+
+One row per iteration in RUN/dagger.csv (the share, the flown episodes' success and collisions,
+data size, losses); the student after iteration k is RUN/policy_k.uavw, the last one also
+RUN/policy_final.uavw. A run directory that already holds policy_k.uavw resumes after it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import shutil
+import subprocess
+import sys
+import time
+from typing import List, Optional
+
+import numpy as np
+import torch
+
+from ppo_trainer.demos import DemoFileError, episodes, read_demos
+from ppo_trainer.evaluate import EvaluationError, find_worker, read_episodes_csv
+from ppo_trainer.imitation import CloneConfig, clone
+from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet
+from ppo_trainer.threads import set_compute_threads
+from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
+
+LOG_COLUMNS = ("iteration", "share", "episodes", "success", "collisions_per_episode", "data_episodes", "data_steps", "train_loss", "holdout_loss", "collect_s", "clone_s")
+# Simulator seeds of iteration k, worker w: seed * 1e7 + k * 1e5 + w * 1e4 + j (j < 1e4): apart
+# from the evaluation's seed * 1e6 + j for every seed this run could be given.
+SEED_BASE, ITER_STRIDE, WORKER_STRIDE = 10_000_000, 100_000, 10_000
+
+
+def collect(student: str, run: str, k: int, share: float, args: argparse.Namespace) -> List[str]:
+    """Flies the iteration's episodes in args.workers parallel workers; returns their demo files."""
+    worker = find_worker()
+    procs, demos = [], []
+    per = [args.episodes // args.workers + (w < args.episodes % args.workers) for w in range(args.workers)]
+    for w, n in enumerate(per):
+        if n == 0:
+            continue
+        demo = os.path.join(run, f"demos_{k}_{w}.bin")
+        cmd = [worker, f"--weights={student}", "--deterministic", f"--episodes={n}", f"--layouts={args.layouts}",
+               f"--seed={args.seed * SEED_BASE + k * ITER_STRIDE + w * WORKER_STRIDE}", f"--num_envs={args.envs}",
+               "--expert=oracle", f"--expert_share={share}", f"--demo_out={demo}.tmp",
+               f"--episodes_csv={os.path.join(run, f'episodes_{k}_{w}.csv')}", "--status_period_s=0",
+               f"--producer_id={w + 1}"] + list(args.worker_arg)
+        procs.append((subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True), demo))
+    for proc, demo in procs:
+        _, err = proc.communicate()
+        if proc.returncode != 0:
+            why = [line for line in err.splitlines() if line.startswith("rollout_worker:")]
+            raise EvaluationError(why[-1] if why else f"rollout_worker exited {proc.returncode}")
+        os.replace(demo + ".tmp", demo)  # only a complete collection counts on resume
+        demos.append(demo)
+    return demos
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(description="DAgger from the privileged oracle (docs/imitation.md).")
+    p.add_argument("--run", required=True, help="run directory (created; resumed when it holds policy_k files)")
+    p.add_argument("--init", help="the first student (else a fresh --variant model)")
+    p.add_argument("--variant", choices=VARIANTS, default="dual")
+    p.add_argument("--iterations", type=int, default=5)
+    p.add_argument("--shares", default="1,0.5,0.25,0", help="oracle share per iteration; the last repeats")
+    p.add_argument("--episodes", type=int, default=96, help="episodes flown per iteration")
+    p.add_argument("--layouts", default="0-11,200-399")
+    p.add_argument("--epochs", type=int, default=10, help="cloning epochs over all data, per iteration")
+    p.add_argument("--lr", type=float, default=CloneConfig.lr)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--workers", type=int, default=2, help="parallel rollout workers")
+    p.add_argument("--envs", type=int, default=8, help="environments per worker")
+    p.add_argument("--threads", type=int, default=2, help="torch threads while cloning")
+    p.add_argument("--worker-arg", action="append", default=[], help="extra rollout_worker flag (repeatable)")
+    args = p.parse_args(argv)
+    shares = [float(x) for x in args.shares.split(",")]
+    if not shares or not all(0.0 <= s <= 1.0 for s in shares) or args.iterations < 1 or args.workers < 1:
+        p.error("--shares must be numbers in [0, 1]; --iterations and --workers >= 1")
+    set_compute_threads(args.threads)
+    run = args.run
+    os.makedirs(run, exist_ok=True)
+    log_path = os.path.join(run, "dagger.csv")
+    try:
+        if args.init:
+            model, _ = load_policy(args.init)
+        else:
+            torch.manual_seed(args.seed)
+            model = PolicyNet(PolicyConfig(variant=args.variant))
+        start = 0
+        while os.path.exists(os.path.join(run, f"policy_{start}.uavw")):
+            start += 1
+        student = os.path.join(run, "policy_init.uavw")
+        if start == 0:
+            write_weight_file(student, model)
+        else:
+            student = os.path.join(run, f"policy_{start - 1}.uavw")
+            model, _ = load_policy(student)
+            print(f"dagger: resuming after iteration {start - 1}", file=sys.stderr)
+        if start == 0 and os.path.exists(log_path):
+            os.remove(log_path)
+        for k in range(start, args.iterations):
+            share = shares[min(k, len(shares) - 1)]
+            t0 = time.monotonic()
+            collect(student, run, k, share, args)
+            flown = []
+            for w in range(args.workers):
+                path = os.path.join(run, f"episodes_{k}_{w}.csv")
+                if os.path.exists(path):
+                    flown += read_episodes_csv(path)
+            t1 = time.monotonic()
+            files = sorted(os.path.join(run, f) for f in os.listdir(run) if f.startswith("demos_") and f.endswith(".bin"))
+            data = episodes([read_demos(f) for f in files], model.config.obs_version)
+            res = clone(model, data, CloneConfig(epochs=args.epochs, lr=args.lr, seed=args.seed + k),
+                        os.path.join(run, "imitation.csv"))
+            student = os.path.join(run, f"policy_{k}.uavw")
+            write_weight_file(student, model, policy_version=k + 1, training_step=sum(len(e.obs) for e in data))
+            row = {"iteration": k, "share": share, "episodes": len(flown),
+                   "success": np.mean([r["outcome"] == "success" for r in flown]) if flown else float("nan"),
+                   "collisions_per_episode": np.mean([r["collisions"] for r in flown]) if flown else float("nan"),
+                   "data_episodes": len(data), "data_steps": sum(len(e.obs) for e in data),
+                   "train_loss": res["train_loss"], "holdout_loss": res["holdout_loss"],
+                   "collect_s": t1 - t0, "clone_s": time.monotonic() - t1}
+            new = not os.path.exists(log_path)
+            with open(log_path, "a", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=LOG_COLUMNS)
+                if new:
+                    w.writeheader()
+                w.writerow({c: (f"{v:.4f}" if isinstance(v, float) else v) for c, v in row.items()})
+            print(f"dagger {k}: share {share}, flown {len(flown)} episodes, success {row['success']:.1%}, "
+                  f"{row['collisions_per_episode']:.2f} collisions/ep; data {row['data_episodes']} episodes "
+                  f"{row['data_steps']} steps; loss {res['train_loss']:.4f} / held-out {res['holdout_loss']:.4f}; "
+                  f"{row['collect_s']:.0f} s + {row['clone_s']:.0f} s", file=sys.stderr, flush=True)
+        shutil.copyfile(student, os.path.join(run, "policy_final.uavw"))
+    except (DemoFileError, WeightFileError, EvaluationError, ValueError, OSError) as err:
+        print(f"dagger: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,187 @@
+"""Behaviour cloning from demonstration files (docs/imitation.md): the policy's mean action is
+regressed onto the expert's over whole episodes, in the full-sequence form PPO trains (memory
+from step 0, as the producers fly), and the result is written as a weight file.
+
+    python -m ppo_trainer.imitation --demos runs/dg/demos_0.bin [...] --out policy.uavw
+        [--init start.uavw | --variant dual] [--epochs 20] [--lr 3e-4]
+
+One CSV row per epoch (--log): training and held-out loss. The held-out episodes (--holdout,
+every k-th) are never trained on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+from dataclasses import dataclass
+from typing import List, Optional, Sequence
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from ppo_trainer.demos import DemoFileError, Episode, episodes, read_demos
+from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet
+from ppo_trainer.threads import set_compute_threads
+from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
+
+
+@dataclass
+class CloneConfig:
+    epochs: int = 20
+    lr: float = 3e-4
+    episodes_per_batch: int = 8
+    max_grad_norm: float = 0.5
+    holdout_every: int = 10   # every k-th episode is held out (0: none)
+    log_std: float = -1.5     # the written file's action log-std (PPO fine-tuning starts from it)
+    seed: int = 0
+
+
+def _batch(eps: Sequence[Episode]):
+    """Padded (B, T) tensors; mask True on real steps. Padding sits after each episode's end, so
+    the causal memory never reads it."""
+    t = max(len(e.obs) for e in eps)
+    b = len(eps)
+    obs = np.zeros((b, t, eps[0].obs.shape[1]), np.float32)
+    target = np.zeros((b, t, eps[0].expert_u.shape[1]), np.float32)
+    mask = np.zeros((b, t), bool)
+    for i, e in enumerate(eps):
+        n = len(e.obs)
+        obs[i, :n], target[i, :n], mask[i, :n] = e.obs, e.expert_u, True
+    starts = np.zeros((b, t), bool)
+    starts[:, 0] = True
+    steps = np.broadcast_to(np.arange(t), (b, t)).copy()
+    return (torch.from_numpy(obs), torch.from_numpy(starts), torch.from_numpy(steps), torch.from_numpy(target),
+            torch.from_numpy(mask))
+
+
+def clone_loss(model: PolicyNet, eps: Sequence[Episode]) -> torch.Tensor:
+    """Mean over real steps of the squared error of the mean action, summed over dimensions."""
+    obs, starts, steps, target, mask = _batch(eps)
+    mean = model(obs, starts, steps).mean
+    err = ((mean - target) ** 2).sum(-1)
+    return (err * mask).sum() / mask.sum()
+
+
+def split(eps: List[Episode], every: int):
+    if every <= 0:
+        return eps, []
+    return [e for i, e in enumerate(eps) if i % every != every - 1], eps[every - 1::every]
+
+
+def _batches(eps: List[Episode], size: int, rng: np.random.Generator):
+    # Episodes of similar length batch together: less padding. Shuffled within and across.
+    order = sorted(rng.permutation(len(eps)), key=lambda i: len(eps[i].obs) // 100)
+    groups = [order[i:i + size] for i in range(0, len(order), size)]
+    for g in rng.permutation(len(groups)):
+        yield [eps[i] for i in groups[g]]
+
+
+def evaluate_loss(model: PolicyNet, eps: List[Episode], size: int) -> float:
+    if not eps:
+        return math.nan
+    total = steps = 0.0
+    with torch.no_grad():
+        for i in range(0, len(eps), size):
+            part = eps[i:i + size]
+            n = sum(len(e.obs) for e in part)
+            total += float(clone_loss(model, part)) * n
+            steps += n
+    return total / steps
+
+
+def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Optional[str] = None) -> dict:
+    """Trains model in place; returns the last epoch's losses."""
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    train, held = split(eps, cfg.holdout_every)
+    if not train:
+        raise ValueError("no training episodes")
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
+    writer = None
+    log_file = None
+    if log_path:
+        new = not os.path.exists(log_path)
+        log_file = open(log_path, "a", newline="")
+        writer = csv.writer(log_file)
+        if new:
+            writer.writerow(["epoch", "train_loss", "holdout_loss", "train_episodes", "holdout_episodes", "lr"])
+    result = {}
+    try:
+        for epoch in tqdm(range(cfg.epochs), desc="imitation", unit="epoch"):
+            lr = cfg.lr * (1.0 - epoch / cfg.epochs)  # linear to 0, as PPO anneals
+            for g in opt.param_groups:
+                g["lr"] = lr
+            model.train()
+            total = steps = 0.0
+            for part in _batches(train, cfg.episodes_per_batch, rng):
+                loss = clone_loss(model, part)
+                opt.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+                opt.step()
+                n = sum(len(e.obs) for e in part)
+                total += float(loss) * n
+                steps += n
+            model.eval()
+            result = {"epoch": epoch, "train_loss": total / steps,
+                      "holdout_loss": evaluate_loss(model, held, cfg.episodes_per_batch)}
+            if writer:
+                writer.writerow([epoch, f"{result['train_loss']:.6f}", f"{result['holdout_loss']:.6f}", len(train),
+                                 len(held), f"{lr:.3g}"])
+                log_file.flush()
+    finally:
+        if log_file:
+            log_file.close()
+    with torch.no_grad():
+        model.actor_logstd.fill_(cfg.log_std)
+    return result
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(description="Behaviour cloning from demonstration files (docs/imitation.md).")
+    p.add_argument("--demos", nargs="+", required=True, help="demonstration files (rollout_worker --demo_out)")
+    p.add_argument("--out", required=True, help="weight file to write (replaced atomically)")
+    p.add_argument("--init", help="start from this weight file (else a fresh --variant model)")
+    p.add_argument("--variant", choices=VARIANTS, default="dual")
+    p.add_argument("--epochs", type=int, default=CloneConfig.epochs)
+    p.add_argument("--lr", type=float, default=CloneConfig.lr)
+    p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
+    p.add_argument("--holdout", type=int, default=CloneConfig.holdout_every, help="hold out every k-th episode (0: none)")
+    p.add_argument("--log-std", type=float, default=CloneConfig.log_std, help="action log-std of the written file")
+    p.add_argument("--seed", type=int, default=CloneConfig.seed)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--log", help="per-epoch CSV (appended)")
+    p.add_argument("--policy-version", type=int, default=0)
+    args = p.parse_args(argv)
+    set_compute_threads(args.threads)
+    try:
+        if args.init:
+            model, _ = load_policy(args.init)
+        else:
+            torch.manual_seed(args.seed)
+            model = PolicyNet(PolicyConfig(variant=args.variant))
+        c = model.config
+        if not c.log_std_min <= args.log_std <= c.log_std_max:
+            raise ValueError(f"--log-std {args.log_std} is outside [{c.log_std_min}, {c.log_std_max}]")
+        eps = episodes([read_demos(f) for f in args.demos], c.obs_version)
+        if not eps:
+            raise ValueError("the demonstration files hold no whole episode")
+        steps = sum(len(e.obs) for e in eps)
+        print(f"imitation: {len(eps)} episodes, {steps} steps, expert flew {np.mean([e.expert_share for e in eps]):.0%}"
+              f" of the steps; {c.variant} model", file=sys.stderr)
+        res = clone(model, eps, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
+                                            holdout_every=args.holdout, log_std=args.log_std, seed=args.seed), args.log)
+        sha = write_weight_file(args.out, model, policy_version=args.policy_version, training_step=steps)
+    except (DemoFileError, WeightFileError, ValueError, OSError) as err:
+        print(f"imitation: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out}: train loss {res['train_loss']:.4f}, held-out {res['holdout_loss']:.4f}, sha256 {sha}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

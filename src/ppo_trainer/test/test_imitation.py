@@ -1,0 +1,121 @@
+"""Imitation from the privileged oracle (docs/imitation.md): the demonstration files the rollout
+worker writes with `--expert=oracle` read back as whole episodes with the expert's labels; a
+mixture share of 0 flies the student's mean and 1 the oracle's; cloning fits a small data set;
+one DAgger iteration writes its student and its log row; bad input is refused by name."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+from typing import List
+
+import numpy as np
+import pytest
+import torch
+
+from ppo_trainer import dagger, demos, imitation
+from ppo_trainer import evaluate as ev
+from ppo_trainer.model import PolicyConfig, PolicyNet
+from ppo_trainer.weights import load_policy, read_weight_file
+
+
+@pytest.fixture(scope="module")
+def student(tmp_path_factory) -> str:
+    path = tmp_path_factory.mktemp("w") / "lstm_fresh.uavw"
+    subprocess.run([sys.executable, "-m", "ppo_trainer.export", "--variant", "lstm", "--init", "fresh",
+                    "--seed", "3", "--out", str(path)], check=True, capture_output=True)
+    return str(path)
+
+
+def fly(student: str, out: Path, share: float, episodes: int = 2, layouts: str = "0,7",
+        extra: List[str] = ()) -> subprocess.CompletedProcess:
+    return subprocess.run([ev.find_worker(), f"--weights={student}", "--deterministic", f"--episodes={episodes}",
+                           f"--layouts={layouts}", "--seed=41", "--num_envs=2", "--expert=oracle",
+                           f"--expert_share={share}", f"--demo_out={out}", "--status_period_s=0", *extra],
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def oracle_demos(student, tmp_path_factory) -> str:
+    out = tmp_path_factory.mktemp("d") / "oracle.bin"
+    res = fly(student, out, 1.0, extra=[f"--episodes_csv={out.with_suffix('.csv')}"])
+    assert res.returncode == 0, res.stderr
+    return str(out)
+
+
+def test_oracle_demonstrations_are_whole_labelled_episodes(oracle_demos):
+    d = demos.read_demos(oracle_demos)
+    assert d.header["expert"] == "oracle" and d.header["expert_share"] == 1.0
+    assert d.header["obs_dim"] == d.records["obs"].shape[1] and d.header["act_dim"] == 4
+    eps = demos.episodes([d], d.header["obs_version"])
+    rows = ev.read_episodes_csv(str(Path(oracle_demos).with_suffix(".csv")))
+    assert len(eps) == 2 == len(rows)
+    # Every step is there: one record per step the episode took, the oracle flew each.
+    assert sorted(len(e.obs) for e in eps) == sorted(int(r["steps"]) for r in rows)
+    r = d.records
+    assert np.all(r["flags"] & demos.FLAG_EXPERT)
+    np.testing.assert_array_equal(r["taken_u"], r["expert_u"])
+    assert np.all(np.abs(r["expert_u"]) <= 1.0)
+    # The oracle flies forward: its mean forward command is well above hover.
+    assert r["expert_u"][:, 0].mean() > 0.3
+    assert sorted(e.layout for e in eps) == [0, 7]
+    assert [e.goal for e in sorted(eps, key=lambda e: e.layout)] == [r["outcome"] == "success" for r in
+                                                                      sorted(rows, key=lambda r: r["layout"])]
+
+
+def test_share_zero_flies_the_students_mean_and_still_labels(student, tmp_path):
+    out = tmp_path / "student.bin"
+    res = fly(student, out, 0.0, episodes=1, layouts="0")
+    assert res.returncode == 0, res.stderr
+    r = demos.read_demos(str(out)).records
+    assert not np.any(r["flags"] & demos.FLAG_EXPERT)
+    # The fresh student hardly moves while the oracle asks for speed: the labels are not the flown actions.
+    assert np.abs(r["taken_u"] - r["expert_u"]).max() > 0.3
+    model, _ = load_policy(student)
+    with torch.no_grad():
+        mean = model(torch.from_numpy(r["obs"][None].copy()), torch.tensor([[True] + [False] * (len(r) - 1)]),
+                     torch.arange(len(r))[None]).mean[0].numpy()
+    np.testing.assert_allclose(r["taken_u"], mean, atol=1e-4)
+
+
+def test_cloning_fits_the_oracles_actions(oracle_demos, tmp_path):
+    d = demos.read_demos(oracle_demos)
+    eps = demos.episodes([d], d.header["obs_version"])
+    torch.manual_seed(0)
+    model = PolicyNet(PolicyConfig(variant="lstm"))
+    before = imitation.evaluate_loss(model, eps, 8)
+    res = imitation.clone(model, eps, imitation.CloneConfig(epochs=40, lr=1e-3, holdout_every=0),
+                          str(tmp_path / "log.csv"))
+    assert res["train_loss"] < 0.3 * before
+    rows = list(csv.DictReader(open(tmp_path / "log.csv")))
+    assert len(rows) == 40 and float(rows[-1]["train_loss"]) == pytest.approx(res["train_loss"], rel=1e-4)
+    assert float(model.actor_logstd[0]) == imitation.CloneConfig.log_std
+
+
+def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):
+    run = tmp_path / "run"
+    code = dagger.main(["--run", str(run), "--init", student, "--iterations", "1", "--episodes", "2",
+                        "--layouts", "1", "--epochs", "2", "--workers", "2", "--envs", "1", "--threads", "1"])
+    assert code == 0
+    rows = list(csv.DictReader(open(run / "dagger.csv")))
+    assert len(rows) == 1 and rows[0]["share"] == "1.0000" and int(rows[0]["episodes"]) == 2
+    assert int(rows[0]["data_episodes"]) == 2
+    assert read_weight_file(str(run / "policy_final.uavw")).header["policy_version"] == 1
+    assert sorted(p.name for p in run.glob("demos_*")) == ["demos_0_0.bin", "demos_0_1.bin"]
+
+
+def test_bad_input_is_refused_by_name(student, tmp_path):
+    res = fly(student, tmp_path / "x.bin", 1.0, extra=["--deterministic=false"])
+    assert res.returncode == 2 and "expert needs deterministic" in res.stderr
+    res = subprocess.run([ev.find_worker(), f"--weights={student}", "--deterministic", "--demo_out=x.bin"],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "demo_out needs an expert" in res.stderr
+    res = fly(student, tmp_path / "x.bin", 1.5)
+    assert res.returncode == 2 and "expert_share" in res.stderr
+    (tmp_path / "junk.bin").write_bytes(b"not a demo file")
+    with pytest.raises(demos.DemoFileError, match="junk.bin"):
+        demos.read_demos(str(tmp_path / "junk.bin"))
+    code = imitation.main(["--demos", str(tmp_path / "junk.bin"), "--out", str(tmp_path / "o.uavw")])
+    assert code == 2 and not (tmp_path / "o.uavw").exists()

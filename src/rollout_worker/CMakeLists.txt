@@ -31,6 +31,12 @@ add_dependencies(rollout_worker_lib ${catkin_EXPORTED_TARGETS})
 add_executable(rollout_worker src/rollout_worker.cpp)
 target_link_libraries(rollout_worker rollout_worker_lib)
 
+# The privileged scripted pilot on fixed episodes (a research tool: uav_sim/oracle_pilot.hpp).
+add_executable(oracle_pilot src/oracle_pilot_main.cpp)
+target_link_libraries(oracle_pilot rollout_worker_lib)
+target_compile_definitions(oracle_pilot PRIVATE
+  ORACLE_DEFAULT_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/rollout_worker.yaml")
+
 install(TARGETS rollout_worker RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 

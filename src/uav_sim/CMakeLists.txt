@@ -39,8 +39,14 @@ add_library(uav_sim_core
   src/episode_world.cpp
   src/ray_lidar.cpp
   src/slot_counter.cpp
+  src/oracle_pilot.cpp
+  src/oracle/response_model.cpp
+  src/oracle/path_field.cpp
+  src/oracle/mover_forecast.cpp
+  src/oracle/plan_scorer.cpp
 )
 target_include_directories(uav_sim_core PUBLIC include ${EIGEN3_INCLUDE_DIRS} ${ODE_INCLUDE_DIRS})
+target_include_directories(uav_sim_core PRIVATE src)
 target_link_libraries(uav_sim_core PUBLIC ${ODE_LIBRARIES})
 target_compile_options(uav_sim_core PUBLIC ${ODE_CFLAGS_OTHER})
 

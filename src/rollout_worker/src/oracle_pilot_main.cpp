@@ -1,0 +1,161 @@
+// oracle_pilot: flies the privileged scripted pilot (uav_sim/oracle_pilot.hpp) on the fixed
+// episodes an evaluation flies (ppo_trainer.evaluate: episode j on layouts[j % n] with
+// simulator seed seed * 1e6 + j), through the rollout worker's simulator configuration, and
+// prints one line per episode and a summary. It lives beside the worker for its YAML loader.
+//
+//   oracle_pilot --layouts 6-11 --episodes 48 --seed 2 [--config rollout_worker.yaml]
+//       [--horizon_s 3] [--n_vx 13 --n_vy 5 --n2_vx 5 --n2_vy 3] [--sim.<name>=value ...]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "params.hpp"
+#include "uav_sim/oracle_pilot.hpp"
+#include "uav_sim/simulator.hpp"
+
+#ifndef ORACLE_DEFAULT_CONFIG
+#define ORACLE_DEFAULT_CONFIG ""
+#endif
+
+namespace {
+
+constexpr uint64_t kSeedStride = 1000000;  // ppo_trainer.evaluate's SEED_STRIDE
+
+struct EpisodeResult {
+  int layout = 0;
+  uav_sim::EpisodeOutcome outcome = uav_sim::EpisodeOutcome::kNone;
+  uint32_t steps = 0;
+  int contacts = 0;
+  double min_mover_gap_m = INFINITY;   // closest mover surface to the vehicle's sphere
+  double min_static_gap_m = INFINITY;  // closest static obstacle or side wall
+};
+
+// Takes an oracle flag out of the flat map (the rest goes to the worker's parameter table).
+bool take(rollout_worker::FlatParams& flat, const std::string& name, std::string& value) {
+  const auto it = flat.find(name);
+  if (it == flat.end()) return false;
+  value = it->second;
+  flat.erase(it);
+  return true;
+}
+
+double staticGap(const uav_sim::Simulator& sim, const Eigen::Vector3d& p) {
+  double d = 0.5 * sim.config().world.width_m - std::abs(p.y());
+  for (const uav_sim::Obstacle& o : sim.layout().obstacles) d = std::min(d, o.signedDistance_m(p.head<2>()));
+  return d - sim.config().vehicle.collision_radius_m;
+}
+
+double moverGap(const uav_sim::Simulator& sim, const Eigen::Vector3d& p) {
+  double d = INFINITY;
+  const auto movers = sim.moverPositions_m();
+  for (size_t i = 0; i < movers.size(); ++i) {
+    d = std::min(d, (p.head<2>() - movers[i]).norm() - sim.layout().movers[i].radius_m -
+                        sim.config().vehicle.collision_radius_m);
+  }
+  return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  rollout_worker::WorkerParams p;
+  uav_sim::OracleParams op;
+  try {
+    rollout_worker::FlatParams flags = rollout_worker::parseFlags(argc - 1, argv + 1);
+    std::string v;
+    if (take(flags, "help", v)) {
+      std::printf("usage: oracle_pilot [--config FILE.yaml] --layouts 6-11 --episodes 48 --seed 2\n"
+                  "  [--horizon_s S] [--n_vx N --n_vy N --n2_vx N --n2_vy N] [--sim.<name>=value ...]\n");
+      return 0;
+    }
+    std::string config = ORACLE_DEFAULT_CONFIG;
+    take(flags, "config", config);
+    if (!config.empty()) rollout_worker::applyParams(rollout_worker::readYamlFile(config), p);
+    if (take(flags, "horizon_s", v)) op.horizon_s = std::stod(v);
+    if (take(flags, "n_vx", v)) op.n_vx = std::stoi(v);
+    if (take(flags, "n_vy", v)) op.n_vy = std::stoi(v);
+    if (take(flags, "n2_vx", v)) op.n2_vx = std::stoi(v);
+    if (take(flags, "n2_vy", v)) op.n2_vy = std::stoi(v);
+    rollout_worker::applyParams(flags, p);
+    if (p.episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
+    std::printf("oracle_pilot: config %s, layouts %zu, episodes %lld, seeds %llu*1e6 + j\n",
+                config.empty() ? "(defaults)" : config.c_str(), p.layouts.size(),
+                static_cast<long long>(p.episodes), static_cast<unsigned long long>(p.seed));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "oracle_pilot: %s\n", e.what());
+    return 2;
+  }
+
+  const uav_sim::ControllerParams& c = p.sim.controller;
+  const std::array<double, 4> limits{c.action_vx_max_mps, c.action_vy_max_mps, c.action_vz_max_mps,
+                                     c.action_yaw_rate_max_radps};
+  using Clock = std::chrono::steady_clock;
+  const auto t_fit = Clock::now();
+  uav_sim::OraclePilot pilot(p.sim, limits, op);
+  std::printf("response model fitted in %.2f s; %d plans per step\n",
+              std::chrono::duration<double>(Clock::now() - t_fit).count(), pilot.planCount());
+
+  uav_sim::Simulator sim(p.sim);
+  std::vector<EpisodeResult> results;
+  std::vector<double> act_ms;
+  for (int64_t j = 0; j < p.episodes; ++j) {
+    EpisodeResult r;
+    r.layout = p.layouts[static_cast<size_t>(j) % p.layouts.size()];
+    const uint64_t seed = p.seed * kSeedStride + static_cast<uint64_t>(j);
+    sim.reset(r.layout, seed);
+    pilot.beginEpisode(sim);
+    for (;;) {
+      const auto t0 = Clock::now();
+      const std::array<double, 4> a = pilot.act(sim);
+      act_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      uav_sim::Setpoint sp;
+      sp.vx_mps = a[0];
+      sp.vy_mps = a[1];
+      sp.vz_mps = a[2];
+      sp.yaw_rate_radps = a[3];
+      sim.setSetpoint(sp);
+      const uav_sim::StepInfo& info = sim.step();
+      const Eigen::Vector3d pos = sim.state().position_m;
+      r.min_mover_gap_m = std::min(r.min_mover_gap_m, moverGap(sim, pos));
+      r.min_static_gap_m = std::min(r.min_static_gap_m, staticGap(sim, pos));
+      if (info.collided) ++r.contacts;
+      if (info.done()) {
+        r.outcome = info.outcome;
+        r.steps = info.step;
+        break;
+      }
+    }
+    std::printf("episode %3lld layout %3d seed %llu: %-14s steps %3u contacts %d  closest mover %.2f m, static %.2f m\n",
+                static_cast<long long>(j), r.layout, static_cast<unsigned long long>(seed),
+                uav_sim::outcomeName(r.outcome), r.steps, r.contacts, r.min_mover_gap_m, r.min_static_gap_m);
+    std::fflush(stdout);
+    results.push_back(r);
+  }
+
+  int success = 0, contacts = 0, episodes_with_contact = 0;
+  int by_outcome[uav_sim::kNumEpisodeOutcomes] = {};
+  double closest_mover = INFINITY;
+  for (const EpisodeResult& r : results) {
+    success += r.outcome == uav_sim::EpisodeOutcome::kReachedGoal;
+    contacts += r.contacts;
+    episodes_with_contact += r.contacts > 0;
+    ++by_outcome[static_cast<int>(r.outcome)];
+    closest_mover = std::min(closest_mover, r.min_mover_gap_m);
+  }
+  std::sort(act_ms.begin(), act_ms.end());
+  double sum = 0.0;
+  for (const double x : act_ms) sum += x;
+  const size_t n = act_ms.size();
+  std::printf("success %d/%zu (%.1f %%); outcomes:", success, results.size(), 100.0 * success / results.size());
+  for (int o = 0; o < uav_sim::kNumEpisodeOutcomes; ++o) {
+    if (by_outcome[o] > 0) std::printf(" %s %d", uav_sim::outcomeName(static_cast<uav_sim::EpisodeOutcome>(o)), by_outcome[o]);
+  }
+  std::printf("; contacts %d (in %d episodes); closest mover %.2f m\n", contacts, episodes_with_contact, closest_mover);
+  std::printf("act(): %zu calls, mean %.3f ms, median %.3f ms, p99 %.3f ms, max %.3f ms\n", n, sum / n,
+              act_ms[n / 2], act_ms[std::min(n - 1, n * 99 / 100)], act_ms[n - 1]);
+  return 0;
+}

@@ -1,0 +1,93 @@
+// OraclePilot: the per-episode state (static map, mover forecast) and the glue from the
+// simulator's ground truth to the plan search and back to a body-frame setpoint.
+#include "uav_sim/oracle_pilot.hpp"
+
+#include "oracle/mover_forecast.hpp"
+#include "oracle/path_field.hpp"
+#include "oracle/plan_scorer.hpp"
+#include "oracle/response_model.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace uav_sim {
+
+struct OraclePilot::Impl {
+  Impl(const SimConfig& config, const std::array<double, 4>& lim, const OracleParams& p)
+      : params(p),
+        limits(lim),
+        model(oracle::fitResponseModel(config, lim, p.fit_steps)),
+        scorer(p, model, lim, config.vehicle.collision_radius_m) {}
+
+  OracleParams params;
+  std::array<double, 4> limits;
+  oracle::ResponseModel model;
+  oracle::PlanScorer scorer;
+  oracle::PathField field;
+  oracle::MoverForecast movers;
+  std::vector<double> ys;  // forecast scratch
+  uint32_t episode_id = 0;
+  bool begun = false;
+};
+
+OraclePilot::OraclePilot(const SimConfig& config, const std::array<double, 4>& limits, const OracleParams& params) {
+  for (const double l : limits) {
+    if (!(l > 0.0) || !std::isfinite(l)) throw std::invalid_argument("OraclePilot: limits must be finite and > 0");
+  }
+  if (!(params.horizon_s > 0.0)) throw std::invalid_argument("OraclePilot: horizon_s must be > 0");
+  impl_ = std::make_unique<Impl>(config, limits, params);
+}
+
+OraclePilot::~OraclePilot() = default;
+
+int OraclePilot::planCount() const { return impl_->scorer.planCount(); }
+
+void OraclePilot::beginEpisode(const Simulator& sim) {
+  Impl& m = *impl_;
+  const SimConfig& c = sim.config();
+  oracle::PathFieldParams fp;
+  fp.cell_m = m.params.grid_cell_m;
+  fp.vehicle_radius_m = c.vehicle.collision_radius_m;
+  fp.margin_m = m.params.path_margin_m;
+  m.field.build(sim.layout(), c.world, sim.episode().goal_m.head<2>(), fp);
+  m.movers.begin(sim.layout().movers, c.world.moving_obstacle_speed_mps);
+  m.episode_id = sim.episode().episode_id;
+  m.begun = true;
+}
+
+std::array<double, 4> OraclePilot::act(const Simulator& sim) {
+  Impl& m = *impl_;
+  if (!m.begun || sim.episode().episode_id != m.episode_id) beginEpisode(sim);
+  const VehicleState s = sim.state();
+  const SimConfig& c = sim.config();
+
+  m.movers.observe(sim.moverPositions_m(), sim.time_s());
+  m.movers.forecast(m.model.dt_s, m.scorer.forecastSteps(), m.ys);
+  oracle::Scene scene;
+  scene.field = &m.field;
+  scene.goal_m = sim.episode().goal_m.head<2>();
+  scene.goal_radius_m = std::max(0.05, c.reward.goal_radius_m - m.params.goal_radius_margin_m);
+  const size_t stride = static_cast<size_t>(m.scorer.forecastSteps()) + 1;
+  for (size_t i = 0; i < m.movers.tracks().size(); ++i) {
+    const auto& t = m.movers.tracks()[i];
+    scene.lanes.push_back({t.x_m, t.radius_m + c.vehicle.collision_radius_m, m.ys.data() + i * stride});
+  }
+  const Eigen::Vector2d v_world = m.scorer.best(scene, s.position_m.head<2>(), oracle::horizontalState(s));
+
+  // World-frame velocity to base_stabilized (yaw-only frame); hold yaw 0 and the goal's height.
+  const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
+  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  std::array<double, 4> out;
+  out[0] = cy * v_world.x() + sy * v_world.y();
+  out[1] = -sy * v_world.x() + cy * v_world.y();
+  out[2] = m.params.z_gain * (sim.episode().goal_m.z() - s.position_m.z());
+  out[3] = -m.params.yaw_gain * yaw;
+  for (size_t i = 0; i < 4; ++i) out[i] = std::clamp(out[i], -m.limits[i], m.limits[i]);
+  return out;
+}
+
+}  // namespace uav_sim

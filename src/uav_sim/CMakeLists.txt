@@ -69,9 +69,11 @@ if(CATKIN_ENABLE_TESTING)
     test/test_episode_world.cpp
     test/test_ray_lidar.cpp
     test/test_slot_counter.cpp
+    test/test_oracle_pilot.cpp
   )
   if(TARGET test_uav_sim_core)
     target_link_libraries(test_uav_sim_core uav_sim_core)
+    target_include_directories(test_uav_sim_core PRIVATE src)  # the oracle's internal headers
   endif()
 endif()
 

@@ -1,0 +1,158 @@
+// The privileged scripted pilot (oracle_pilot.hpp): it reaches the goal on a static layout,
+// passes a mover that a straight flight would hit, stays within the action limits, answers the
+// same on the same episode; and its mover forecast matches the simulator's movers.
+#include "test_util.hpp"
+
+#include "oracle/mover_forecast.hpp"
+#include "uav_sim/oracle_pilot.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+namespace uav_sim {
+namespace {
+
+const std::array<double, 4> kLimits{3.0, 1.0, 1.0, 1.0};
+
+struct Flight {
+  EpisodeOutcome outcome = EpisodeOutcome::kNone;
+  int contacts = 0;
+  bool within_limits = true;
+  std::vector<std::array<double, 4>> actions;
+};
+
+// Flies the current episode of sim with the oracle (or, with pilot null, straight at the goal
+// at full speed) until it ends or max_steps ran.
+Flight flyOracle(Simulator& sim, OraclePilot* pilot, int max_steps = 600) {
+  Flight f;
+  if (pilot) pilot->beginEpisode(sim);
+  for (int k = 0; k < max_steps; ++k) {
+    std::array<double, 4> a{kLimits[0], 0.0, 0.0, 0.0};
+    if (pilot) a = pilot->act(sim);
+    for (size_t i = 0; i < 4; ++i) f.within_limits = f.within_limits && std::abs(a[i]) <= kLimits[i];
+    f.actions.push_back(a);
+    sim.setSetpoint(Setpoint{a[0], a[1], a[2], a[3]});
+    const StepInfo& info = sim.step();
+    f.contacts += info.collided ? 1 : 0;
+    if (info.done()) {
+      f.outcome = info.outcome;
+      break;
+    }
+  }
+  return f;
+}
+
+// A bare corridor with one mover sweeping the whole passable width across the straight line.
+CustomEpisode oneMover() {
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(1.5, 0.0, 1.5));
+  ep.goal_m = Eigen::Vector3d(14.0, 0.0, 1.5);
+  MovingObstacle m;
+  m.x_m = 6.0;
+  m.radius_m = 0.3;
+  m.y_max_m = 0.5 * 4.0 - kMoverWallClearance_m - m.radius_m;
+  m.y_min_m = -m.y_max_m;
+  ep.layout.movers.push_back(m);
+  return ep;
+}
+
+TEST(OraclePilot, ReachesTheGoalOnAStaticLayout) {
+  const SimConfig config;
+  OraclePilot pilot(config, kLimits);
+  Simulator sim(config);
+  sim.reset(3, 2000003);
+  const Flight f = flyOracle(sim, &pilot);
+  EXPECT_EQ(f.outcome, EpisodeOutcome::kReachedGoal);
+  EXPECT_EQ(f.contacts, 0);
+  EXPECT_TRUE(f.within_limits);
+}
+
+TEST(OraclePilot, PassesAMoverAStraightFlightHits) {
+  const SimConfig config;
+  OraclePilot pilot(config, kLimits);
+  Simulator sim(config);
+  int hit_seeds = 0;
+  for (uint64_t seed = 1; seed <= 40 && hit_seeds < 3; ++seed) {
+    sim.reset(oneMover(), seed);
+    if (flyOracle(sim, nullptr, 100).contacts == 0) continue;  // the mover is out of the way of a straight flight
+    ++hit_seeds;
+    sim.reset(oneMover(), seed);
+    const Flight f = flyOracle(sim, &pilot);
+    EXPECT_EQ(f.outcome, EpisodeOutcome::kReachedGoal) << "seed " << seed;
+    EXPECT_EQ(f.contacts, 0) << "seed " << seed;
+    EXPECT_TRUE(f.within_limits) << "seed " << seed;
+  }
+  EXPECT_EQ(hit_seeds, 3);  // the scenario really blocks a naive pilot
+}
+
+TEST(OraclePilot, SameEpisodeSameActions) {
+  const SimConfig config;
+  OraclePilot a(config, kLimits), b(config, kLimits);
+  Simulator sim(config);
+  sim.reset(8, 2000008);
+  const Flight fa = flyOracle(sim, &a, 80);
+  sim.reset(8, 2000008);
+  const Flight fb = flyOracle(sim, &b, 80);
+  sim.reset(8, 2000008);
+  const Flight fa2 = flyOracle(sim, &a, 80);  // the same pilot again: beginEpisode forgets the last one
+  ASSERT_EQ(fa.actions.size(), 80u);
+  EXPECT_EQ(fa.actions, fb.actions);
+  EXPECT_EQ(fa.actions, fa2.actions);
+  EXPECT_TRUE(fa.within_limits);
+}
+
+TEST(OraclePilot, ActionsStayWithinOtherLimits) {
+  const SimConfig config;
+  const std::array<double, 4> limits{1.5, 0.5, 0.4, 0.3};
+  OraclePilot pilot(config, limits);
+  Simulator sim(config);
+  sim.reset(7, 11);
+  pilot.beginEpisode(sim);
+  for (int k = 0; k < 60; ++k) {
+    const std::array<double, 4> a = pilot.act(sim);
+    for (size_t i = 0; i < 4; ++i) ASSERT_LE(std::abs(a[i]), limits[i] + 1e-12) << "step " << k;
+    sim.setSetpoint(Setpoint{a[0], a[1], a[2], a[3]});
+    if (sim.step().done()) break;
+  }
+}
+
+TEST(MoverForecast, MatchesTheSimulatorsMovers) {
+  Simulator sim(SimConfig{});
+  sim.reset(9, 5);
+  oracle::MoverForecast forecast;
+  forecast.begin(sim.layout().movers, sim.config().world.moving_obstacle_speed_mps);
+  forecast.observe(sim.moverPositions_m(), sim.time_s());
+  EXPECT_FALSE(forecast.directionsKnown());
+  EXPECT_EQ(forecast.tracks().size(), 2 * sim.layout().movers.size());  // both directions
+  fly(sim, Setpoint{}, 1);
+  forecast.observe(sim.moverPositions_m(), sim.time_s());
+  forecast.observe(sim.moverPositions_m(), sim.time_s());  // same time: no change
+  ASSERT_TRUE(forecast.directionsKnown());
+  const int steps = 80;  // 4 s: every mover bounces at least once
+  std::vector<double> ys;
+  forecast.forecast(1.0 / sim.config().control_rate_hz, steps, ys);
+  for (int k = 1; k <= steps; ++k) {
+    fly(sim, Setpoint{}, 1);
+    const auto p = sim.moverPositions_m();
+    for (size_t i = 0; i < p.size(); ++i) {
+      EXPECT_NEAR(ys[i * (steps + 1) + static_cast<size_t>(k)], p[i].y(), 1e-9) << "mover " << i << " step " << k;
+    }
+  }
+}
+
+TEST(MoverForecast, BounceRule) {
+  double v = 0.0;
+  EXPECT_NEAR(oracle::bounceY(0.5, 1.0, -1.0, 1.0, 0.25, &v), 0.75, 1e-12);
+  EXPECT_GT(v, 0.0);
+  EXPECT_NEAR(oracle::bounceY(0.5, 1.0, -1.0, 1.0, 1.0, &v), 0.5, 1e-12);  // up to 1, back to 0.5
+  EXPECT_LT(v, 0.0);
+  EXPECT_NEAR(oracle::bounceY(0.5, -1.0, -1.0, 1.0, 2.0, &v), -0.5, 1e-12);  // down to -1, back up
+  EXPECT_GT(v, 0.0);
+  EXPECT_NEAR(oracle::bounceY(0.5, 1.0, -1.0, 1.0, 4.0, &v), 0.5, 1e-12);  // one full period
+  EXPECT_GT(v, 0.0);
+}
+
+}  // namespace
+}  // namespace uav_sim

@@ -4,12 +4,19 @@
 // prints one line per episode and a summary. It lives beside the worker for its YAML loader.
 //
 //   oracle_pilot --layouts 6-11 --episodes 48 --seed 2 [--config rollout_worker.yaml]
-//       [--horizon_s 3] [--n_vx 13 --n_vy 5 --n2_vx 5 --n2_vy 3] [--sim.<name>=value ...]
+//       [--oracle.<field>=value ...] [--sim.<name>=value ...]
+// --oracle.<field> sets a field of uav_sim::OracleParams (e.g. --oracle.n_vx=9); --help lists them.
+// --explore=F flies random actions (uniform within the limits, held kExploreBurst steps) on about
+// a fraction F of the steps instead of the oracle's, seeded per episode: how well it recovers
+// from states another pilot (a student) leads it into.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <functional>
+#include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -24,6 +31,8 @@
 namespace {
 
 constexpr uint64_t kSeedStride = 1000000;  // ppo_trainer.evaluate's SEED_STRIDE
+constexpr int kExploreBurst = 5;
+constexpr uint64_t kExploreSalt = 0x4558504C4F524500ULL;
 
 struct EpisodeResult {
   int layout = 0;
@@ -33,6 +42,50 @@ struct EpisodeResult {
   double min_mover_gap_m = INFINITY;   // closest mover surface to the vehicle's sphere
   double min_static_gap_m = INFINITY;  // closest static obstacle or side wall
 };
+
+// OracleParams' scalar fields by flag name.
+std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::string&)>> oracleFields() {
+  std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::string&)>> f;
+#define ORACLE_DOUBLE(name) f["oracle." #name] = [](uav_sim::OracleParams& p, const std::string& v) { p.name = std::stod(v); }
+#define ORACLE_INT(name) f["oracle." #name] = [](uav_sim::OracleParams& p, const std::string& v) { p.name = std::stoi(v); }
+  ORACLE_DOUBLE(horizon_s);
+  ORACLE_INT(n_vx);
+  ORACLE_INT(n_vy);
+  ORACLE_INT(n2_vx);
+  ORACLE_INT(n2_vy);
+  ORACLE_DOUBLE(static_hard_m);
+  ORACLE_DOUBLE(static_soft_m);
+  ORACLE_DOUBLE(mover_hard_m);
+  ORACLE_DOUBLE(mover_soft_m);
+  ORACLE_DOUBLE(path_margin_m);
+  ORACLE_DOUBLE(grid_cell_m);
+  ORACLE_DOUBLE(goal_distance_cost);
+  ORACLE_DOUBLE(contact_cost);
+  ORACLE_DOUBLE(static_soft_cost);
+  ORACLE_DOUBLE(mover_soft_cost);
+  ORACLE_DOUBLE(lane_lookahead_s);
+  ORACLE_DOUBLE(lane_cost);
+  ORACLE_DOUBLE(lane_margin_m);
+  ORACLE_DOUBLE(goal_bonus);
+  ORACLE_DOUBLE(time_cost);
+  ORACLE_DOUBLE(goal_radius_margin_m);
+  ORACLE_DOUBLE(z_gain);
+  ORACLE_DOUBLE(yaw_gain);
+  ORACLE_INT(fit_steps);
+#undef ORACLE_DOUBLE
+#undef ORACLE_INT
+  for (size_t i = 0; i < 3; ++i) {
+    f["oracle.split_s." + std::to_string(i)] = [i](uav_sim::OracleParams& p, const std::string& v) { p.split_s[i] = std::stod(v); };
+  }
+  for (size_t i = 0; i < 4; ++i) {
+    f["oracle.path_speed_fraction." + std::to_string(i)] = [i](uav_sim::OracleParams& p, const std::string& v) {
+      p.path_speed_fraction[i] = std::stod(v);
+    };
+  }
+  return f;
+}
+
+double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); }
 
 // Takes an oracle flag out of the flat map (the rest goes to the worker's parameter table).
 bool take(rollout_worker::FlatParams& flat, const std::string& name, std::string& value) {
@@ -64,27 +117,31 @@ double moverGap(const uav_sim::Simulator& sim, const Eigen::Vector3d& p) {
 int main(int argc, char** argv) {
   rollout_worker::WorkerParams p;
   uav_sim::OracleParams op;
+  double explore = 0.0;
   try {
     rollout_worker::FlatParams flags = rollout_worker::parseFlags(argc - 1, argv + 1);
     std::string v;
+    const auto fields = oracleFields();
     if (take(flags, "help", v)) {
       std::printf("usage: oracle_pilot [--config FILE.yaml] --layouts 6-11 --episodes 48 --seed 2\n"
-                  "  [--horizon_s S] [--n_vx N --n_vy N --n2_vx N --n2_vy N] [--sim.<name>=value ...]\n");
+                  "  [--explore F] [--oracle.<field>=value ...] [--sim.<name>=value ...] (rollout_worker's names)\n"
+                  "oracle fields (uav_sim/oracle_pilot.hpp):\n");
+      for (const auto& [name, setter] : fields) std::printf("  --%s\n", name.c_str());
       return 0;
     }
     std::string config = ORACLE_DEFAULT_CONFIG;
     take(flags, "config", config);
     if (!config.empty()) rollout_worker::applyParams(rollout_worker::readYamlFile(config), p);
-    if (take(flags, "horizon_s", v)) op.horizon_s = std::stod(v);
-    if (take(flags, "n_vx", v)) op.n_vx = std::stoi(v);
-    if (take(flags, "n_vy", v)) op.n_vy = std::stoi(v);
-    if (take(flags, "n2_vx", v)) op.n2_vx = std::stoi(v);
-    if (take(flags, "n2_vy", v)) op.n2_vy = std::stoi(v);
+    if (take(flags, "explore", v)) explore = std::stod(v);
+    if (!(explore >= 0.0 && explore <= 1.0)) throw std::invalid_argument("--explore must be in [0, 1]");
+    for (const auto& [name, setter] : fields) {
+      if (take(flags, name, v)) setter(op, v);
+    }
     rollout_worker::applyParams(flags, p);
     if (p.episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
-    std::printf("oracle_pilot: config %s, layouts %zu, episodes %lld, seeds %llu*1e6 + j\n",
+    std::printf("oracle_pilot: config %s, layouts %zu, episodes %lld, seeds %llu*1e6 + j, explore %.2f\n",
                 config.empty() ? "(defaults)" : config.c_str(), p.layouts.size(),
-                static_cast<long long>(p.episodes), static_cast<unsigned long long>(p.seed));
+                static_cast<long long>(p.episodes), static_cast<unsigned long long>(p.seed), explore);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "oracle_pilot: %s\n", e.what());
     return 2;
@@ -108,10 +165,23 @@ int main(int argc, char** argv) {
     const uint64_t seed = p.seed * kSeedStride + static_cast<uint64_t>(j);
     sim.reset(r.layout, seed);
     pilot.beginEpisode(sim);
+    std::mt19937_64 rng(seed ^ kExploreSalt);
+    std::array<double, 4> random_action{};
+    int burst_left = 0;
     for (;;) {
       const auto t0 = Clock::now();
-      const std::array<double, 4> a = pilot.act(sim);
+      std::array<double, 4> a = pilot.act(sim);
       act_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      if (explore > 0.0) {
+        if (burst_left == 0 && unit(rng) < explore / kExploreBurst) {
+          burst_left = kExploreBurst;
+          for (size_t i = 0; i < 4; ++i) random_action[i] = limits[i] * (2.0 * unit(rng) - 1.0);
+        }
+        if (burst_left > 0) {
+          --burst_left;
+          a = random_action;
+        }
+      }
       uav_sim::Setpoint sp;
       sp.vx_mps = a[0];
       sp.vy_mps = a[1];

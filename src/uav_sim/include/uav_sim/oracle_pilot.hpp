@@ -29,17 +29,18 @@ struct OracleParams {
   int n2_vy = 3;
   // Clearances (m, beyond touching: vehicle radius + obstacle radius). Inside `hard` a plan is
   // taken as a contact; between hard and soft it pays soft_cost per step and metre.
-  double static_hard_m = 0.04;
+  double static_hard_m = 0.06;
   double static_soft_m = 0.15;
-  double mover_hard_m = 0.08;
+  double mover_hard_m = 0.15;
   double mover_soft_m = 0.35;
   // The grid path keeps this far from static obstacles beyond the vehicle's radius when it can.
   double path_margin_m = 0.12;
   double grid_cell_m = 0.05;
-  // Costs: per metre of remaining path to the goal at the plan's end; a contact (plus the part
-  // of the horizon left after it, so a later contact is better); the soft clearance terms.
+  // Costs: per metre of remaining path to the goal at the plan's end; per step inside a hard
+  // clearance (up to twice that for the first steps and for deep ones); the soft clearance terms
+  // (per second and metre).
   double goal_distance_cost = 10.0;
-  double contact_cost = 2000.0;
+  double contact_cost = 200.0;
   double static_soft_cost = 30.0;
   double mover_soft_cost = 60.0;
   // Ending a plan inside a lane a mover sweeps within lane_lookahead_s after the horizon costs

@@ -75,17 +75,24 @@ void PlanScorer::advance(Roll& r, const Eigen::Vector2d& u) const {
 
 bool PlanScorer::stepCost(const Scene& scene, const Roll& r, int k, double& acc, double* final_cost) const {
   const double dt = model_.dt_s;
-  const double left = 1.0 + static_cast<double>(horizon_steps_ - k) / horizon_steps_;
   const double dg = std::hypot(r.px - scene.goal_m.x(), r.py - scene.goal_m.y());
   if (dg < scene.goal_radius_m) {
     *final_cost = acc - params_.goal_bonus + params_.time_cost * k * dt;
     return true;
   }
+  // Inside a hard clearance a step costs contact_cost, more the deeper and the sooner (the
+  // forecast is surest early): a plan that avoids contact beats one that touches later, which
+  // beats one that touches now, and one that starts in contact prefers the way out. The plan
+  // goes on (it is not cut at the contact), so it cannot win by the progress it would make
+  // through an obstacle.
+  const double soon = 1.0 + static_cast<double>(horizon_steps_ - k) / horizon_steps_;
   const double c = scene.field->clearance(r.px, r.py) - radius_m_;
-  bool contact = c < params_.static_hard_m;
-  if (!contact && c < params_.static_soft_m) acc += params_.static_soft_cost * (params_.static_soft_m - c) * dt;
-  for (size_t i = 0; i < scene.lanes.size() && !contact; ++i) {
-    const Scene::Lane& lane = scene.lanes[i];
+  if (c < params_.static_hard_m) {
+    acc += params_.contact_cost * soon * (1.0 + (params_.static_hard_m - c) / params_.static_hard_m);
+  } else if (c < params_.static_soft_m) {
+    acc += params_.static_soft_cost * (params_.static_soft_m - c) * dt;
+  }
+  for (const Scene::Lane& lane : scene.lanes) {
     const double dx = r.px - lane.x_m;
     const double near = lane.reach_m + params_.mover_soft_m;
     if (std::abs(dx) >= near) continue;
@@ -93,14 +100,10 @@ bool PlanScorer::stepCost(const Scene& scene, const Roll& r, int k, double& acc,
     if (std::abs(dy) >= near) continue;
     const double d = std::sqrt(dx * dx + dy * dy) - lane.reach_m;
     if (d < params_.mover_hard_m) {
-      contact = true;
+      acc += params_.contact_cost * soon * (1.0 + (params_.mover_hard_m - d) / params_.mover_hard_m);
     } else if (d < params_.mover_soft_m) {
       acc += params_.mover_soft_cost * (params_.mover_soft_m - d) * dt;
     }
-  }
-  if (contact) {
-    *final_cost = acc + params_.contact_cost * left + params_.goal_distance_cost * scene.field->distanceToGoal(r.px, r.py);
-    return true;
   }
   return false;
 }
@@ -132,6 +135,17 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
   const int last_split = splits_.back();
   const bool two_part = last_split < horizon_steps_;
 
+  // Branch and bound: a lower bound on a plan's final cost from its cost so far at step k. Its
+  // distance to the goal can shrink by at most v_max per second (the grid path is never shorter
+  // than the straight line, less a cell's rounding), and only a plan that can still reach the
+  // goal can earn the bonus. Pruning by it never changes the best plan.
+  const double v_max = 1.3 * std::max(std::hypot(limits_[0], limits_[1]), std::hypot(start.sx(0), start.sy(0)));
+  auto lowerBound = [&](const Roll& r, double acc, int k) {
+    const double d = std::hypot(r.px - scene.goal_m.x(), r.py - scene.goal_m.y());
+    const double reach = v_max * (horizon_steps_ - k) * model_.dt_s;
+    if (d - scene.goal_radius_m <= reach) return acc - params_.goal_bonus;
+    return acc + params_.goal_distance_cost * std::max(0.0, d - reach - 2.0 * params_.grid_cell_m);
+  };
   double best_cost = std::numeric_limits<double>::infinity();
   size_t best_first = 0;
   for (size_t a = 0; a < first_.size(); ++a) {
@@ -144,6 +158,7 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
     for (int k = 1; k <= last_split && !ended; ++k) {
       advance(r, velocityOf(c1, scene, r.px, r.py));
       ended = stepCost(scene, r, k, acc, &ended_cost);
+      if (!ended && lowerBound(r, acc, k) >= best_cost) break;  // nor can any plan with this prefix
       if (ended || k != splits_[next_split]) continue;
       ++next_split;
       if (!two_part) {
@@ -157,10 +172,13 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
         double acc2 = acc;
         double cost = 0.0;
         bool done = false;
-        for (int m = k + 1; m <= horizon_steps_ && !done; ++m) {
+        bool pruned = false;
+        for (int m = k + 1; m <= horizon_steps_ && !done && !pruned; ++m) {
           advance(q, velocityOf(c2, scene, q.px, q.py));
           done = stepCost(scene, q, m, acc2, &cost);
+          pruned = !done && lowerBound(q, acc2, m) >= best_cost;
         }
+        if (pruned) continue;
         if (!done) cost = acc2 + terminalCost(scene, q);
         if (cost < best_cost) {
           best_cost = cost;

@@ -159,12 +159,15 @@ int main(int argc, char** argv) {
   uav_sim::Simulator sim(p.sim);
   std::vector<EpisodeResult> results;
   std::vector<double> act_ms;
+  double begin_ms = 0.0;
   for (int64_t j = 0; j < p.episodes; ++j) {
     EpisodeResult r;
     r.layout = p.layouts[static_cast<size_t>(j) % p.layouts.size()];
     const uint64_t seed = p.seed * kSeedStride + static_cast<uint64_t>(j);
     sim.reset(r.layout, seed);
+    const auto t_begin = Clock::now();
     pilot.beginEpisode(sim);
+    begin_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_begin).count();
     std::mt19937_64 rng(seed ^ kExploreSalt);
     std::array<double, 4> random_action{};
     int burst_left = 0;
@@ -227,5 +230,6 @@ int main(int argc, char** argv) {
   std::printf("; contacts %d (in %d episodes); closest mover %.2f m\n", contacts, episodes_with_contact, closest_mover);
   std::printf("act(): %zu calls, mean %.3f ms, median %.3f ms, p99 %.3f ms, max %.3f ms\n", n, sum / n,
               act_ms[n / 2], act_ms[std::min(n - 1, n * 99 / 100)], act_ms[n - 1]);
+  std::printf("beginEpisode(): mean %.2f ms\n", begin_ms / static_cast<double>(results.size()));
   return 0;
 }

@@ -42,6 +42,8 @@ OraclePilot::OraclePilot(const SimConfig& config, const std::array<double, 4>& l
 }
 
 OraclePilot::~OraclePilot() = default;
+OraclePilot::OraclePilot(OraclePilot&&) noexcept = default;
+OraclePilot& OraclePilot::operator=(OraclePilot&&) noexcept = default;
 
 int OraclePilot::planCount() const { return impl_->scorer.planCount(); }
 

@@ -69,6 +69,8 @@ class OraclePilot {
   ~OraclePilot();
   OraclePilot(const OraclePilot&) = delete;
   OraclePilot& operator=(const OraclePilot&) = delete;
+  OraclePilot(OraclePilot&&) noexcept;
+  OraclePilot& operator=(OraclePilot&&) noexcept;
 
   // Call once after each Simulator::reset (forgets per-episode state such as mover velocity estimates).
   void beginEpisode(const Simulator& sim);

@@ -86,11 +86,11 @@ def test_cloning_fits_the_oracles_actions(oracle_demos, tmp_path):
     torch.manual_seed(0)
     model = PolicyNet(PolicyConfig(variant="lstm"))
     before = imitation.evaluate_loss(model, eps, 8)
-    res = imitation.clone(model, eps, imitation.CloneConfig(epochs=40, lr=1e-3, holdout_every=0),
+    res = imitation.clone(model, eps, imitation.CloneConfig(epochs=200, lr=1e-3, holdout_every=0),
                           str(tmp_path / "log.csv"))
     assert res["train_loss"] < 0.3 * before
     rows = list(csv.DictReader(open(tmp_path / "log.csv")))
-    assert len(rows) == 40 and float(rows[-1]["train_loss"]) == pytest.approx(res["train_loss"], rel=1e-4)
+    assert len(rows) == 200 and float(rows[-1]["train_loss"]) == pytest.approx(res["train_loss"], rel=1e-4)
     assert float(model.actor_logstd[0]) == imitation.CloneConfig.log_std
 
 

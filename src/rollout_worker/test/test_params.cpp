@@ -82,6 +82,24 @@ TEST(Params, test_deterministic_actions_only_with_fixed_weights) {
   EXPECT_EQ(p.weights, "/some/policy.uavw");
 }
 
+TEST(Params, test_an_expert_needs_deterministic_and_demo_out_needs_an_expert) {
+  const char* sampling[] = {"--weights=/w.uavw", "--expert=oracle"};
+  EXPECT_THROW(loadParams(2, sampling), std::invalid_argument);
+  const char* unlabelled[] = {"--weights=/w.uavw", "--deterministic", "--demo_out=/tmp/d.bin"};
+  EXPECT_THROW(loadParams(3, unlabelled), std::invalid_argument);
+  const char* unknown[] = {"--weights=/w.uavw", "--deterministic", "--expert=human"};
+  EXPECT_THROW(loadParams(3, unknown), std::invalid_argument);
+  const char* share[] = {"--weights=/w.uavw", "--deterministic", "--expert=oracle", "--expert_share=1.01"};
+  EXPECT_THROW(loadParams(4, share), std::invalid_argument);
+  const char* ok[] = {"--weights=/w.uavw", "--deterministic", "--expert=oracle", "--expert_share=0.25",
+                      "--demo_out=/tmp/d.bin"};
+  const WorkerParams p = loadParams(5, ok);
+  EXPECT_EQ(p.expert, "oracle");
+  EXPECT_DOUBLE_EQ(p.expert_share, 0.25);
+  EXPECT_EQ(p.demo_out, "/tmp/d.bin");
+  EXPECT_DOUBLE_EQ(loadParams(0, nullptr).expert_share, 1.0);
+}
+
 TEST(Params, test_drop_fraction_is_zero_by_default_and_must_lie_in_zero_to_one) {
   EXPECT_DOUBLE_EQ(loadParams(0, nullptr).drop_fraction, 0.0);
   const char* fifth[] = {"--drop_fraction=0.2"};

@@ -10,6 +10,7 @@
 // a fraction F of the steps instead of the oracle's, seeded per episode: how well it recovers
 // from states another pilot (a student) leads it into.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -41,7 +42,16 @@ struct EpisodeResult {
   int contacts = 0;
   double min_mover_gap_m = INFINITY;   // closest mover surface to the vehicle's sphere
   double min_static_gap_m = INFINITY;  // closest static obstacle or side wall
+  // Label smoothness: the oracle's answers u = setpoint / limit (the imitation labels, also on
+  // explored steps), differences between consecutive steps of the episode.
+  std::array<double, 4> sum_abs_du{};
+  int big_dvy = 0;  // steps with |du_vy| > kBigDu
+  int du_steps = 0;
+  double sum_uy = 0.0, sum_uy2 = 0.0;
+  int u_steps = 0;
 };
+
+constexpr double kBigDu = 0.5;
 
 // OracleParams' scalar fields by flag name.
 std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::string&)>> oracleFields() {
@@ -71,6 +81,8 @@ std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::stri
   ORACLE_DOUBLE(goal_radius_margin_m);
   ORACLE_DOUBLE(z_gain);
   ORACLE_DOUBLE(yaw_gain);
+  ORACLE_DOUBLE(switch_cost);
+  ORACLE_DOUBLE(switch_margin);
   ORACLE_INT(fit_steps);
 #undef ORACLE_DOUBLE
 #undef ORACLE_INT
@@ -171,10 +183,22 @@ int main(int argc, char** argv) {
     std::mt19937_64 rng(seed ^ kExploreSalt);
     std::array<double, 4> random_action{};
     int burst_left = 0;
+    std::array<double, 4> last_u{};
     for (;;) {
       const auto t0 = Clock::now();
       std::array<double, 4> a = pilot.act(sim);
       act_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      std::array<double, 4> u;
+      for (size_t i = 0; i < 4; ++i) u[i] = a[i] / limits[i];
+      if (r.u_steps > 0) {
+        for (size_t i = 0; i < 4; ++i) r.sum_abs_du[i] += std::abs(u[i] - last_u[i]);
+        r.big_dvy += std::abs(u[1] - last_u[1]) > kBigDu;
+        ++r.du_steps;
+      }
+      r.sum_uy += u[1];
+      r.sum_uy2 += u[1] * u[1];
+      ++r.u_steps;
+      last_u = u;
       if (explore > 0.0) {
         if (burst_left == 0 && unit(rng) < explore / kExploreBurst) {
           burst_left = kExploreBurst;
@@ -202,9 +226,12 @@ int main(int argc, char** argv) {
         break;
       }
     }
-    std::printf("episode %3lld layout %3d seed %llu: %-14s steps %3u contacts %d  closest mover %.2f m, static %.2f m\n",
+    const double du_n = std::max(1, r.du_steps);
+    std::printf("episode %3lld layout %3d seed %llu: %-14s steps %3u contacts %d  closest mover %.2f m, static %.2f m"
+                "  |du| vx %.3f vy %.3f, |du_vy|>%.1f %.1f %%\n",
                 static_cast<long long>(j), r.layout, static_cast<unsigned long long>(seed),
-                uav_sim::outcomeName(r.outcome), r.steps, r.contacts, r.min_mover_gap_m, r.min_static_gap_m);
+                uav_sim::outcomeName(r.outcome), r.steps, r.contacts, r.min_mover_gap_m, r.min_static_gap_m,
+                r.sum_abs_du[0] / du_n, r.sum_abs_du[1] / du_n, kBigDu, 100.0 * r.big_dvy / du_n);
     std::fflush(stdout);
     results.push_back(r);
   }
@@ -212,7 +239,16 @@ int main(int argc, char** argv) {
   int success = 0, contacts = 0, episodes_with_contact = 0;
   int by_outcome[uav_sim::kNumEpisodeOutcomes] = {};
   double closest_mover = INFINITY;
+  std::array<double, 4> sum_abs_du{};
+  long big_dvy = 0, du_steps = 0, u_steps = 0;
+  double sum_uy = 0.0, sum_uy2 = 0.0;
   for (const EpisodeResult& r : results) {
+    for (size_t i = 0; i < 4; ++i) sum_abs_du[i] += r.sum_abs_du[i];
+    big_dvy += r.big_dvy;
+    du_steps += r.du_steps;
+    u_steps += r.u_steps;
+    sum_uy += r.sum_uy;
+    sum_uy2 += r.sum_uy2;
     success += r.outcome == uav_sim::EpisodeOutcome::kReachedGoal;
     contacts += r.contacts;
     episodes_with_contact += r.contacts > 0;
@@ -228,6 +264,13 @@ int main(int argc, char** argv) {
     if (by_outcome[o] > 0) std::printf(" %s %d", uav_sim::outcomeName(static_cast<uav_sim::EpisodeOutcome>(o)), by_outcome[o]);
   }
   std::printf("; contacts %d (in %d episodes); closest mover %.2f m\n", contacts, episodes_with_contact, closest_mover);
+  const double dn = static_cast<double>(std::max(1L, du_steps));
+  const double mean_uy = sum_uy / static_cast<double>(std::max(1L, u_steps));
+  std::printf("labels (u = setpoint / limit, %ld steps): mean |du| vx %.3f vy %.3f vz %.3f yaw %.3f; "
+              "|du_vy| > %.1f on %.1f %% of steps; vy mean %.3f std %.3f\n",
+              u_steps, sum_abs_du[0] / dn, sum_abs_du[1] / dn, sum_abs_du[2] / dn, sum_abs_du[3] / dn, kBigDu,
+              100.0 * static_cast<double>(big_dvy) / dn, mean_uy,
+              std::sqrt(std::max(0.0, sum_uy2 / static_cast<double>(std::max(1L, u_steps)) - mean_uy * mean_uy)));
   std::printf("act(): %zu calls, mean %.3f ms, median %.3f ms, p99 %.3f ms, max %.3f ms\n", n, sum / n,
               act_ms[n / 2], act_ms[std::min(n - 1, n * 99 / 100)], act_ms[n - 1]);
   std::printf("beginEpisode(): mean %.2f ms\n", begin_ms / static_cast<double>(results.size()));

@@ -31,6 +31,11 @@ struct OraclePilot::Impl {
   std::vector<double> ys;  // forecast scratch
   uint32_t episode_id = 0;
   bool begun = false;
+  // The consistency terms' memory: the answer of the episode's last act() (prev), and for a
+  // repeated call at the same simulator time the one before it (so that asking twice answers
+  // the same).
+  oracle::Previous prev, prev_before;
+  double prev_time_s = -1.0;
 };
 
 OraclePilot::OraclePilot(const SimConfig& config, const std::array<double, 4>& limits, const OracleParams& params) {
@@ -58,6 +63,8 @@ void OraclePilot::beginEpisode(const Simulator& sim) {
   m.movers.begin(sim.layout().movers, c.world.moving_obstacle_speed_mps);
   m.episode_id = sim.episode().episode_id;
   m.begun = true;
+  m.prev = m.prev_before = oracle::Previous{};
+  m.prev_time_s = -1.0;
 }
 
 std::array<double, 4> OraclePilot::act(const Simulator& sim) {
@@ -77,7 +84,13 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
     const auto& t = m.movers.tracks()[i];
     scene.lanes.push_back({t.x_m, t.radius_m + c.vehicle.collision_radius_m, m.ys.data() + i * stride});
   }
-  const Eigen::Vector2d v_world = m.scorer.best(scene, s.position_m.head<2>(), oracle::horizontalState(s));
+  if (sim.time_s() != m.prev_time_s) m.prev_before = m.prev;
+  oracle::Previous now;
+  now.valid = true;
+  now.v = m.scorer.best(scene, s.position_m.head<2>(), oracle::horizontalState(s), m.prev_before, &now.index);
+  m.prev = now;
+  m.prev_time_s = sim.time_s();
+  const Eigen::Vector2d v_world = now.v;
 
   // World-frame velocity to base_stabilized (yaw-only frame); hold yaw 0 and the goal's height.
   const Eigen::Matrix3d r = s.orientation.toRotationMatrix();

@@ -56,6 +56,13 @@ struct OracleParams {
   // Altitude and yaw hold (P gains, per second).
   double z_gain = 1.5;
   double yaw_gain = 2.0;
+  // Consistency with the previous step (the same episode's last act()): a plan whose first
+  // command differs from the setpoint chosen then by dv (world-frame horizontal, m/s) pays
+  // switch_cost * |dv|^2, and switch_margin more unless it is the same first command (the same
+  // grid velocity or the same path-following speed). Zero on an episode's first step. They make
+  // near-equal plans keep the last choice instead of flipping between grid neighbours.
+  double switch_cost = 0.0;
+  double switch_margin = 0.0;
   // Response-model fit: steps flown on a private simulator at construction.
   int fit_steps = 1600;
 };

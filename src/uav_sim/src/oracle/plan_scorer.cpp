@@ -126,7 +126,8 @@ double PlanScorer::terminalCost(const Scene& scene, const Roll& r) const {
   return cost;
 }
 
-Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, const AxisStates& x0) const {
+Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, const AxisStates& x0,
+                                 const Previous& prev, int* chosen) const {
   Roll start;
   start.px = p0.x();
   start.py = p0.y();
@@ -148,10 +149,22 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
   };
   double best_cost = std::numeric_limits<double>::infinity();
   size_t best_first = 0;
-  for (size_t a = 0; a < first_.size(); ++a) {
+  // The previous first command goes first (its cost bounds the rest early); the order does not
+  // change the answer beyond ties, which go to the earlier command.
+  const bool consistent = prev.valid && (params_.switch_cost > 0.0 || params_.switch_margin > 0.0);
+  const size_t n_first = first_.size();
+  const size_t lead = consistent && prev.index >= 0 && static_cast<size_t>(prev.index) < n_first
+                          ? static_cast<size_t>(prev.index) : 0;
+  for (size_t i = 0; i < n_first; ++i) {
+    const size_t a = i == 0 ? lead : (i <= lead ? i - 1 : i);
     const Command& c1 = first_[a];
     Roll r = start;
+    // Consistency terms: a constant per first command, so the bound below stays exact.
     double acc = 0.0;
+    if (consistent) {
+      acc = params_.switch_cost * (velocityOf(c1, scene, p0.x(), p0.y()) - prev.v).squaredNorm();
+      if (static_cast<int>(a) != prev.index) acc += params_.switch_margin;
+    }
     double ended_cost = 0.0;
     bool ended = false;
     size_t next_split = 0;
@@ -191,6 +204,7 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
       best_first = a;
     }
   }
+  if (chosen != nullptr) *chosen = static_cast<int>(best_first);
   return velocityOf(first_[best_first], scene, p0.x(), p0.y());
 }
 

@@ -35,6 +35,13 @@ struct Scene {
   double goal_radius_m = 0.2;
 };
 
+// The first command chosen at the previous step, for the consistency terms.
+struct Previous {
+  bool valid = false;
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();  // the velocity setpoint answered (world frame)
+  int index = -1;                               // its first command
+};
+
 class PlanScorer {
  public:
   PlanScorer(const OracleParams& params, const ResponseModel& model, const std::array<double, 4>& limits,
@@ -44,8 +51,10 @@ class PlanScorer {
   int forecastSteps() const { return horizon_steps_ + lookahead_steps_; }
   int planCount() const;
   // The best plan's first command evaluated at the vehicle's position: the world-frame
-  // horizontal velocity setpoint for this step.
-  Eigen::Vector2d best(const Scene& scene, const Eigen::Vector2d& position_m, const AxisStates& state) const;
+  // horizontal velocity setpoint for this step. With prev valid, the consistency terms apply;
+  // *chosen (if given) receives the first command's index.
+  Eigen::Vector2d best(const Scene& scene, const Eigen::Vector2d& position_m, const AxisStates& state,
+                       const Previous& prev = {}, int* chosen = nullptr) const;
 
  private:
   struct Roll {

@@ -57,8 +57,9 @@ struct OracleParams {
   double z_gain = 1.5;
   double yaw_gain = 2.0;
   // Consistency with the previous step (the same episode's last act()): a plan whose first
-  // command differs from the setpoint chosen then by dv (world-frame horizontal, m/s) pays
-  // switch_cost * |dv|^2, and switch_margin more unless it is the same first command (the same
+  // command differs from the setpoint chosen then by dv (world-frame horizontal) pays
+  // switch_cost * |du|^2 with du = dv / limit per axis (the label's units: per (m/s)^2 on vy with
+  // its 1 m/s limit, per (3 m/s)^2 on vx with 3), and switch_margin more unless it is the same first command (the same
   // grid velocity or the same path-following speed). Zero on an episode's first step. They make
   // near-equal plans keep the last choice instead of flipping between grid neighbours.
   double switch_cost = 0.0;

@@ -162,7 +162,8 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
     // Consistency terms: a constant per first command, so the bound below stays exact.
     double acc = 0.0;
     if (consistent) {
-      acc = params_.switch_cost * (velocityOf(c1, scene, p0.x(), p0.y()) - prev.v).squaredNorm();
+      const Eigen::Vector2d dv = velocityOf(c1, scene, p0.x(), p0.y()) - prev.v;
+      acc = params_.switch_cost * (std::pow(dv.x() / limits_[0], 2) + std::pow(dv.y() / limits_[1], 2));
       if (static_cast<int>(a) != prev.index) acc += params_.switch_margin;
     }
     double ended_cost = 0.0;
@@ -180,9 +181,16 @@ Eigen::Vector2d PlanScorer::best(const Scene& scene, const Eigen::Vector2d& p0, 
         continue;
       }
       // Branch: every second command from this split.
+      const Eigen::Vector2d v1 = velocityOf(c1, scene, r.px, r.py);
       for (const Command& c2 : second_) {
         Roll q = r;
         double acc2 = acc;
+        // The switch at the split pays as the first one does, so that a plan cannot dodge the
+        // consistency cost by postponing a change to its second part (step after step).
+        if (consistent && params_.switch_cost > 0.0) {
+          const Eigen::Vector2d dv = velocityOf(c2, scene, r.px, r.py) - v1;
+          acc2 += params_.switch_cost * (std::pow(dv.x() / limits_[0], 2) + std::pow(dv.y() / limits_[1], 2));
+        }
         double cost = 0.0;
         bool done = false;
         bool pruned = false;

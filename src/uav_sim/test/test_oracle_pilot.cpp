@@ -103,6 +103,20 @@ TEST(OraclePilot, SameEpisodeSameActions) {
   EXPECT_TRUE(fa.within_limits);
 }
 
+TEST(OraclePilot, AskingTwiceAtOneStateAnswersTheSame) {
+  const SimConfig config;
+  OraclePilot pilot(config, kLimits);
+  Simulator sim(config);
+  sim.reset(8, 2000008);
+  pilot.beginEpisode(sim);
+  for (int k = 0; k < 40; ++k) {
+    const std::array<double, 4> a = pilot.act(sim);
+    ASSERT_EQ(pilot.act(sim), a) << "step " << k;  // the consistency memory is per step, not per call
+    sim.setSetpoint(Setpoint{a[0], a[1], a[2], a[3]});
+    if (sim.step().done()) break;
+  }
+}
+
 TEST(OraclePilot, ActionsStayWithinOtherLimits) {
   const SimConfig config;
   const std::array<double, 4> limits{1.5, 0.5, 0.4, 0.3};
@@ -116,6 +130,54 @@ TEST(OraclePilot, ActionsStayWithinOtherLimits) {
     sim.setSetpoint(Setpoint{a[0], a[1], a[2], a[3]});
     if (sim.step().done()) break;
   }
+}
+
+// Steps whose normalised lateral label changed by more than half its range.
+int lateralJumps(const Flight& f) {
+  int n = 0;
+  for (size_t k = 1; k < f.actions.size(); ++k) {
+    n += std::abs(f.actions[k][1] - f.actions[k - 1][1]) / kLimits[1] > 0.5 ? 1 : 0;
+  }
+  return n;
+}
+
+// A box straight ahead in the middle of a bare corridor: passing left and passing right score
+// nearly the same. Without the consistency terms the lateral command flips between them (and
+// between grid neighbours); with the defaults it does not, and the goal is still reached.
+TEST(OraclePilot, ConsistentLabelsWhereTwoWaysScoreAlike) {
+  const SimConfig config;
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(1.5, 0.0, 1.5));
+  ep.goal_m = Eigen::Vector3d(12.0, 0.0, 1.5);
+  ep.layout.obstacles.push_back(box(6.0, 0.0, 0.4, 0.6));
+  OracleParams off;
+  off.switch_cost = 0.0;
+  off.switch_margin = 0.0;
+  OraclePilot plain(config, kLimits, off), smooth(config, kLimits);
+  Simulator sim(config);
+  int plain_jumps = 0, smooth_jumps = 0;
+  size_t smooth_steps = 0;
+  for (const Eigen::Vector3d start : {Eigen::Vector3d(1.5, 0.0, 1.5), Eigen::Vector3d(1.5, 0.02, 1.5)}) {
+    ep.start_m = start;
+    sim.reset(ep, 1);
+    plain_jumps += lateralJumps(flyOracle(sim, &plain));
+    sim.reset(ep, 1);
+    const Flight f = flyOracle(sim, &smooth);
+    EXPECT_EQ(f.outcome, EpisodeOutcome::kReachedGoal);
+    EXPECT_EQ(f.contacts, 0);
+    smooth_jumps += lateralJumps(f);
+    smooth_steps += f.actions.size();
+  }
+  // On a real layout too (the one the static test flies).
+  sim.reset(3, 2000003);
+  plain_jumps += lateralJumps(flyOracle(sim, &plain));
+  sim.reset(3, 2000003);
+  const Flight f = flyOracle(sim, &smooth);
+  EXPECT_EQ(f.outcome, EpisodeOutcome::kReachedGoal);
+  smooth_jumps += lateralJumps(f);
+  smooth_steps += f.actions.size();
+  EXPECT_GE(plain_jumps, 5) << "the scenes should make the unsmoothed oracle chatter";
+  EXPECT_LE(smooth_jumps * 3, plain_jumps) << "plain " << plain_jumps << " smooth " << smooth_jumps;
+  EXPECT_LE(smooth_jumps, static_cast<int>(smooth_steps / 40)) << "over " << smooth_steps << " steps";
 }
 
 TEST(MoverForecast, MatchesTheSimulatorsMovers) {

@@ -19,8 +19,8 @@ struct OracleParams {
   // Plan set: part 1 lasts one of these (s), then part 2 runs to the horizon's end.
   std::array<double, 3> split_s{0.5, 1.0, 1.5};
   // Constant-velocity commands: a grid of n_vx x n_vy over [-limit, limit] per axis.
-  int n_vx = 13;
-  int n_vy = 5;
+  int n_vx = 9;
+  int n_vy = 9;
   // Path-following commands (the grid path to the goal) at these fractions of the vx limit.
   std::array<double, 4> path_speed_fraction{0.33, 0.5, 0.75, 1.0};
   // The part-2 commands are every path-following command, stop, and the constant velocities on
@@ -62,7 +62,7 @@ struct OracleParams {
   // its 1 m/s limit, per (3 m/s)^2 on vx with 3), and switch_margin more unless it is the same first command (the same
   // grid velocity or the same path-following speed). Zero on an episode's first step. They make
   // near-equal plans keep the last choice instead of flipping between grid neighbours.
-  double switch_cost = 0.0;
+  double switch_cost = 30.0;
   double switch_margin = 0.0;
   // Response-model fit: steps flown on a private simulator at construction.
   int fit_steps = 1600;

@@ -60,7 +60,7 @@ def test_oracle_demonstrations_are_whole_labelled_episodes(oracle_demos):
     assert np.all(np.abs(r["expert_u"]) <= 1.0)
     # The oracle flies forward: its mean forward command is well above hover.
     assert r["expert_u"][:, 0].mean() > 0.3
-    assert sorted(e.layout for e in eps) == [0, 7]
+    assert sorted((e.layout, e.movers > 0) for e in eps) == [(0, False), (7, True)]
     assert [e.goal for e in sorted(eps, key=lambda e: e.layout)] == [r["outcome"] == "success" for r in
                                                                       sorted(rows, key=lambda r: r["layout"])]
 
@@ -101,7 +101,8 @@ def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):
     assert code == 0
     rows = list(csv.DictReader(open(run / "dagger.csv")))
     assert len(rows) == 1 and rows[0]["share"] == "1.0000" and int(rows[0]["episodes"]) == 2
-    assert int(rows[0]["data_episodes"]) == 2
+    assert int(rows[0]["data_episodes"]) == 2 and rows[0]["success_movers"] == "nan"
+    assert (run / "dagger.png").stat().st_size > 0
     assert read_weight_file(str(run / "policy_final.uavw")).header["policy_version"] == 1
     assert sorted(p.name for p in run.glob("demos_*")) == ["demos_0_0.bin", "demos_0_1.bin"]
 

@@ -53,6 +53,7 @@ void DemoFile::write(const DemoRecord& r) {
   put(&r.episode_id, 8);
   put(&r.step, 4);
   put(&r.layout, 4);
+  put(&r.movers, 4);
   put(r.obs, 4 * dmp::kObsDim);
   put(r.expert_u.data(), 4 * dmp::kActDim);
   put(r.taken_u.data(), 4 * dmp::kActDim);

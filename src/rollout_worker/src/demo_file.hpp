@@ -5,7 +5,7 @@
 //
 // Layout: the 8 bytes "UAVDEMO1", a little-endian uint32 n, n bytes of JSON (obs_dim, act_dim,
 // obs_version, action_limits, expert, expert_share, seed, record_bytes), then fixed-size records:
-//   int64 episode_id, int32 step, int32 layout, float32 obs[obs_dim], float32 expert_u[act_dim],
+//   int64 episode_id, int32 step, int32 layout, int32 movers, float32 obs[obs_dim], float32 expert_u[act_dim],
 //   float32 taken_u[act_dim], float32 reward, uint8 flags
 // packed without padding; flags bit 0 collided, 1 terminated, 2 truncated, 3 the expert flew the
 // step. Actions are normalised (setpoint / limit, in [-1, 1]) as the policy's are.
@@ -25,6 +25,7 @@ struct DemoRecord {
   int64_t episode_id = 0;
   int32_t step = 0;    // index in its episode, from 0
   int32_t layout = 0;
+  int32_t movers = 0;  // moving obstacles of the episode's world
   const float* obs = nullptr;  // kObsDim floats
   dual_memory_policy::Action expert_u{};
   dual_memory_policy::Action taken_u{};
@@ -45,7 +46,7 @@ struct DemoFileInfo {
 
 constexpr char kDemoMagic[] = "UAVDEMO1";
 // Bytes of one record: ids, observation, two actions, reward, flags.
-constexpr size_t kDemoRecordBytes = 8 + 4 + 4 + 4 * dual_memory_policy::kObsDim + 2 * 4 * dual_memory_policy::kActDim + 4 + 1;
+constexpr size_t kDemoRecordBytes = 8 + 4 + 4 + 4 + 4 * dual_memory_policy::kObsDim + 2 * 4 * dual_memory_policy::kActDim + 4 + 1;
 
 // Writes the header at construction; records are buffered and written by flush() and the
 // destructor. Throws std::runtime_error naming the path if it cannot be opened or written.

@@ -312,6 +312,7 @@ int RolloutWorker::tick() {
       d.episode_id = writers_[s].episodeId();
       d.step = static_cast<int32_t>(writers_[s].episodeStep());
       d.layout = batch_->env(i).episode().layout_id;
+      d.movers = static_cast<int32_t>(batch_->env(i).layout().movers.size());
       d.obs = obs_[s].data();
       d.expert_u = expert_u_[s];
       d.taken_u = u_[s];

@@ -32,10 +32,44 @@ from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet
 from ppo_trainer.threads import set_compute_threads
 from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
 
-LOG_COLUMNS = ("iteration", "share", "episodes", "success", "collisions_per_episode", "data_episodes", "data_steps", "train_loss", "holdout_loss", "collect_s", "clone_s")
+LOG_COLUMNS = ("iteration", "share", "episodes", "success", "success_static", "success_movers",
+               "collisions_per_episode", "data_episodes", "data_steps", "train_loss", "holdout_loss", "collect_s", "clone_s")
 # Simulator seeds of iteration k, worker w: seed * 1e7 + k * 1e5 + w * 1e4 + j (j < 1e4): apart
 # from the evaluation's seed * 1e6 + j for every seed this run could be given.
 SEED_BASE, ITER_STRIDE, WORKER_STRIDE = 10_000_000, 100_000, 10_000
+
+
+def _rate(flags: List[bool]) -> float:
+    return float(np.mean(flags)) if flags else float("nan")
+
+
+def plot(run: str) -> None:
+    """RUN/dagger.png: the flown episodes' success per iteration (static and with movers, the
+    oracle's share beside them) and the cloning losses per epoch."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(os.path.join(run, "dagger.csv")) as f:
+        rows = list(csv.DictReader(f))
+    with open(os.path.join(run, "imitation.csv")) as f:
+        epochs = list(csv.DictReader(f))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    it = [int(r["iteration"]) for r in rows]
+    for key, label in (("success_static", "static"), ("success_movers", "with movers"), ("share", "oracle share")):
+        a.plot(it, [100 * float(r[key]) for r in rows], "o-" if key != "share" else "k:", label=label)
+    a.set(xlabel="DAgger iteration (its student flies the next one's episodes)", ylabel="%", ylim=(0, 102),
+          title="flown episodes")
+    a.legend()
+    x = np.arange(len(epochs))
+    b.plot(x, [float(e["train_loss"]) for e in epochs], label="training")
+    b.plot(x, [float(e["holdout_loss"]) for e in epochs], label="held out")
+    b.set(xlabel="cloning epoch (all iterations)", ylabel="squared error of the mean action", title="cloning")
+    b.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(run, "dagger.png"), dpi=100)
+    plt.close(fig)
 
 
 def collect(student: str, run: str, k: int, share: float, args: argparse.Namespace) -> List[str]:
@@ -109,7 +143,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         for k in range(start, args.iterations):
             share = shares[min(k, len(shares) - 1)]
             t0 = time.monotonic()
-            collect(student, run, k, share, args)
+            flown_demos = [read_demos(f) for f in collect(student, run, k, share, args)]
+            flown_eps = episodes(flown_demos, model.config.obs_version)
             flown = []
             for w in range(args.workers):
                 path = os.path.join(run, f"episodes_{k}_{w}.csv")
@@ -125,6 +160,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             write_weight_file(student, model, policy_version=k + 1, training_step=sum(len(e.obs) for e in data))
             row = {"iteration": k, "share": share, "episodes": len(flown),
                    "success": np.mean([r["outcome"] == "success" for r in flown]) if flown else float("nan"),
+                   "success_static": _rate([e.goal for e in flown_eps if e.movers == 0]),
+                   "success_movers": _rate([e.goal for e in flown_eps if e.movers > 0]),
                    "collisions_per_episode": np.mean([r["collisions"] for r in flown]) if flown else float("nan"),
                    "data_episodes": len(data), "data_steps": sum(len(e.obs) for e in data),
                    "train_loss": res["train_loss"], "holdout_loss": res["holdout_loss"],
@@ -135,7 +172,9 @@ def main(argv: Optional[List[str]] = None) -> int:
                 if new:
                     w.writeheader()
                 w.writerow({c: (f"{v:.4f}" if isinstance(v, float) else v) for c, v in row.items()})
-            print(f"dagger {k}: share {share}, flown {len(flown)} episodes, success {row['success']:.1%}, "
+            plot(run)
+            print(f"dagger {k}: share {share}, flown {len(flown)} episodes, success {row['success']:.1%} "
+                  f"(static {row['success_static']:.1%}, with movers {row['success_movers']:.1%}), "
                   f"{row['collisions_per_episode']:.2f} collisions/ep; data {row['data_episodes']} episodes "
                   f"{row['data_steps']} steps; loss {res['train_loss']:.4f} / held-out {res['holdout_loss']:.4f}; "
                   f"{row['collect_s']:.0f} s + {row['clone_s']:.0f} s", file=sys.stderr, flush=True)

@@ -21,9 +21,9 @@ class DemoFileError(ValueError):
 
 
 def record_dtype(obs_dim: int, act_dim: int) -> np.dtype:
-    return np.dtype([("episode_id", "<i8"), ("step", "<i4"), ("layout", "<i4"), ("obs", "<f4", (obs_dim,)),
-                     ("expert_u", "<f4", (act_dim,)), ("taken_u", "<f4", (act_dim,)), ("reward", "<f4"),
-                     ("flags", "u1")])
+    return np.dtype([("episode_id", "<i8"), ("step", "<i4"), ("layout", "<i4"), ("movers", "<i4"),
+                     ("obs", "<f4", (obs_dim,)), ("expert_u", "<f4", (act_dim,)), ("taken_u", "<f4", (act_dim,)),
+                     ("reward", "<f4"), ("flags", "u1")])
 
 
 @dataclass
@@ -37,6 +37,7 @@ class Demos:
 class Episode:
     source: str  # file and episode id
     layout: int
+    movers: int
     obs: np.ndarray       # (T, obs_dim) float32
     expert_u: np.ndarray  # (T, act_dim) float32
     expert_share: float   # of the steps the expert flew
@@ -78,6 +79,7 @@ def episodes(demos: Sequence[Demos], obs_version: int) -> List[Episode]:
                 continue
             last = int(e["flags"][-1])
             out.append(Episode(source=f"{d.path}#{int(e['episode_id'][0])}", layout=int(e["layout"][0]),
+                               movers=int(e["movers"][0]),
                                obs=np.ascontiguousarray(e["obs"]), expert_u=np.ascontiguousarray(e["expert_u"]),
                                expert_share=float(np.mean((e["flags"] & FLAG_EXPERT) != 0)),
                                goal=bool(last & FLAG_TERMINATED) and float(e["reward"][-1]) > 0.0))

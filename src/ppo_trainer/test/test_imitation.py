@@ -80,6 +80,16 @@ def test_share_zero_flies_the_students_mean_and_still_labels(student, tmp_path):
     np.testing.assert_allclose(r["taken_u"], mean, atol=1e-4)
 
 
+def test_noise_perturbs_the_flown_oracle_actions_but_not_the_labels(student, tmp_path):
+    out = tmp_path / "noisy.bin"
+    res = fly(student, out, 1.0, episodes=1, layouts="0", extra=["--expert_noise=0.3"])
+    assert res.returncode == 0, res.stderr
+    r = demos.read_demos(str(out)).records
+    assert np.all(r["flags"] & demos.FLAG_EXPERT) and np.all(np.abs(r["expert_u"]) <= 1.0)
+    d = (r["taken_u"] - r["expert_u"])[:, 2]  # vz: its labels stay far inside the clip
+    assert abs(d.mean()) < 0.05 and 0.25 < d.std() < 0.35
+
+
 def test_cloning_fits_the_oracles_actions(oracle_demos, tmp_path):
     d = demos.read_demos(oracle_demos)
     eps = demos.episodes([d], d.header["obs_version"])

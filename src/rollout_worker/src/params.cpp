@@ -124,6 +124,11 @@ std::map<std::string, Setter> setters() {
     if (!(f >= 0.0 && f <= 1.0)) bad(k, v, "must be in [0, 1]");
     p.expert_share = f;
   };
+  s["expert_noise"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const double f = toDouble(k, v);
+    if (!(f >= 0.0 && f <= 2.0)) bad(k, v, "must be in [0, 2]");
+    p.expert_noise = f;
+  };
   str("demo_out", &WorkerParams::demo_out);
   s["drop_fraction"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
     const double f = toDouble(k, v);

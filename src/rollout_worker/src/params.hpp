@@ -48,6 +48,9 @@ struct WorkerParams {
   // (needs an expert) receives one record per step (demo_file.hpp).
   std::string expert;
   double expert_share = 1.0;
+  // Gaussian noise (standard deviation, normalised units) added to the expert's action where it
+  // flies, the label staying clean (DART): states off the expert's path, with its corrections.
+  double expert_noise = 0.0;
   std::string demo_out;
   // Tests only: drop this fraction of the chunks before sending (seeded from seed and
   // producer_id), to exercise the trainer's liveness under loss. 0 in any real run.

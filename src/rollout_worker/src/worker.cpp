@@ -53,7 +53,8 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
       sequence_(std::make_shared<lcmp::SequenceCounter>()),
       demo_sink_(std::move(demo_sink)),
       mix_rng_(params.seed * 0xD1B54A32D192ED03ull + static_cast<uint64_t>(params.producer_id)),
-      expert_mix_(params.expert_share) {
+      expert_mix_(params.expert_share),
+      expert_noise_(0.0f, static_cast<float>(params.expert_noise)) {
   if (num_envs_ < 1) throw std::invalid_argument("num_envs must be >= 1");
   const auto& k = params_.sim.controller;
   limits_ = {static_cast<float>(k.action_vx_max_mps), static_cast<float>(k.action_vy_max_mps),
@@ -212,7 +213,11 @@ void RolloutWorker::labelStep(int i) {
     expert_u_[s][k] = std::clamp(static_cast<float>(sp[k] / limits_[k]), -1.0f, 1.0f);
   }
   expert_flew_[s] = expert_mix_(mix_rng_) ? 1 : 0;
-  if (expert_flew_[s] != 0) u_[s] = expert_u_[s];
+  if (expert_flew_[s] == 0) return;
+  u_[s] = expert_u_[s];
+  if (params_.expert_noise > 0.0) {
+    for (float& x : u_[s]) x = std::clamp(x + expert_noise_(mix_rng_), -1.0f, 1.0f);
+  }
 }
 
 int64_t RolloutWorker::nextEpisodeId(int i) {

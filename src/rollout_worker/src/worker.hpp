@@ -134,7 +134,7 @@ class RolloutWorker {
   void buildObservations();
   void policyStep();  // memory (h, c) before the step saved, outputs in out_
   // The expert's action for env i's state into expert_u_; with probability expert_share it
-  // replaces the policy's in u_.
+  // replaces the policy's in u_ (plus expert_noise).
   void labelStep(int i);
   // Ends env i's episode in its writer and the statistics; the simulator's end (a terminal or
   // truncated last step) or kProducer.
@@ -178,6 +178,7 @@ class RolloutWorker {
   std::vector<uint8_t> expert_flew_;                            // (N)
   std::mt19937_64 mix_rng_;
   std::bernoulli_distribution expert_mix_;
+  std::normal_distribution<float> expert_noise_;
   uav_sim::BatchSimulator::Actions setpoints_;
   WorkerStats stats_;
 };

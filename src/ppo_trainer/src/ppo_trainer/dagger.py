@@ -83,7 +83,8 @@ def collect(student: str, run: str, k: int, share: float, args: argparse.Namespa
         demo = os.path.join(run, f"demos_{k}_{w}.bin")
         cmd = [worker, f"--weights={student}", "--deterministic", f"--episodes={n}", f"--layouts={args.layouts}",
                f"--seed={args.seed * SEED_BASE + k * ITER_STRIDE + w * WORKER_STRIDE}", f"--num_envs={args.envs}",
-               "--expert=oracle", f"--expert_share={share}", f"--demo_out={demo}.tmp",
+               "--expert=oracle", f"--expert_share={share}", f"--expert_noise={args.noise}",
+               f"--demo_out={demo}.tmp",
                f"--episodes_csv={os.path.join(run, f'episodes_{k}_{w}.csv')}", "--status_period_s=0",
                f"--producer_id={w + 1}"] + list(args.worker_arg)
         procs.append((subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True), demo))
@@ -105,6 +106,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--iterations", type=int, default=5)
     p.add_argument("--shares", default="1,0.5,0.25,0", help="oracle share per iteration; the last repeats")
     p.add_argument("--episodes", type=int, default=96, help="episodes flown per iteration")
+    p.add_argument("--noise", type=float, default=0.0,
+                   help="standard deviation of the noise on the oracle's flown actions (DART; labels stay clean)")
     p.add_argument("--layouts", default="0-11,200-399")
     p.add_argument("--epochs", type=int, default=10, help="cloning epochs over all data, per iteration")
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
@@ -151,7 +154,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                 if os.path.exists(path):
                     flown += read_episodes_csv(path)
             t1 = time.monotonic()
-            files = sorted(os.path.join(run, f) for f in os.listdir(run) if f.startswith("demos_") and f.endswith(".bin"))
+            files = sorted(os.path.join(run, f) for f in os.listdir(run)
+                           if f.startswith("demos_") and f.endswith(".bin"))
             data = episodes([read_demos(f) for f in files], model.config.obs_version)
             res = clone(model, data, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
                                                     seed=args.seed + k),

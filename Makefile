@@ -1,5 +1,5 @@
 # Every target does its own set-up (scripts/setup.sh is idempotent and quick when all is there).
-.PHONY: setup build test bench fly train eval select clean
+.PHONY: setup build test bench fly train imitate eval select clean
 
 setup:
 	bash scripts/setup.sh
@@ -29,6 +29,12 @@ ENVS ?= 8
 LAYOUTS ?= 0-5
 train: build
 	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) INIT_WEIGHTS="$(INIT_WEIGHTS)" TRAINER_CONFIG="$(TRAINER_CONFIG)" bash scripts/train.sh
+
+# Imitation (docs/imitation.md): DAgger from the privileged oracle into RUN_DIR (default
+# runs/dagger), the student VARIANT or INIT_WEIGHTS; DAGGER_ARGS passes further flags, e.g.
+#   make imitate INIT_WEIGHTS=src/dual_memory_policy/weights/dual_gate.uavw DAGGER_ARGS="--noise 0.3"
+imitate: build
+	bash -c 'source scripts/env.sh && "$${PYTHON}" -m ppo_trainer.dagger --run "$(or $(RUN_DIR),runs/dagger)" --variant $(VARIANT) $(if $(INIT_WEIGHTS),--init "$(INIT_WEIGHTS)") $(DAGGER_ARGS)'
 
 # Evaluation (scripts/eval.sh, docs/evaluation.md): the weight file flown deterministically on
 # fixed episodes; per-episode CSV rows and a summary with 95 % bootstrap intervals.

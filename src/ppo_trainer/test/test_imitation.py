@@ -104,6 +104,25 @@ def test_cloning_fits_the_oracles_actions(oracle_demos, tmp_path):
     assert float(model.actor_logstd[0]) == imitation.CloneConfig.log_std
 
 
+def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion():
+    torch.manual_seed(1)
+    model = PolicyNet(PolicyConfig(variant="mlp"))
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(0, 1, (5, 371)).astype(np.float32)
+    labels = rng.uniform(-1, 1, (5, 4)).astype(np.float32)
+    obs[:4, 360:363] = labels[:4, :3]  # the motion shows the label: weight 1
+    obs[4, 360:363] = labels[4, :3] - 0.5  # a decision: weight 1 + k * 0.75
+    ep = demos.Episode(source="x", layout=0, movers=0, obs=obs, expert_u=labels, expert_share=1.0, goal=False)
+    with torch.no_grad():
+        mean = model(torch.from_numpy(obs)[None], torch.tensor([[True, False, False, False, False]]),
+                     torch.arange(5)[None]).mean[0].numpy()
+    err = ((mean - labels) ** 2).sum(-1)
+    w = np.array([1, 1, 1, 1, 1 + 4 * 0.75])
+    with torch.no_grad():
+        assert float(imitation.clone_loss(model, [ep])) == pytest.approx(err.mean(), rel=1e-5)
+        assert float(imitation.clone_loss(model, [ep], 4.0)) == pytest.approx((err * w).sum() / w.sum(), rel=1e-5)
+
+
 def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):
     run = tmp_path / "run"
     code = dagger.main(["--run", str(run), "--init", student, "--iterations", "1", "--episodes", "2",

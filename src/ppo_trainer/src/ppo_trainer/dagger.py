@@ -112,6 +112,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--epochs", type=int, default=10, help="cloning epochs over all data, per iteration")
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
+    p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
+                   help="extra weight of steps whose label departs from the observed motion (imitation)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--workers", type=int, default=2, help="parallel rollout workers")
     p.add_argument("--envs", type=int, default=8, help="environments per worker")
@@ -158,7 +160,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                            if f.startswith("demos_") and f.endswith(".bin"))
             data = episodes([read_demos(f) for f in files], model.config.obs_version)
             res = clone(model, data, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
-                                                    seed=args.seed + k),
+                                                    decision_weight=args.decision_weight, seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))
             student = os.path.join(run, f"policy_{k}.uavw")
             write_weight_file(student, model, policy_version=k + 1, training_step=sum(len(e.obs) for e in data))

@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 from ppo_trainer.demos import DemoFileError, Episode, episodes, read_demos
 from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet
+from ppo_trainer.observation import LIDAR_BINS
 from ppo_trainer.threads import set_compute_threads
 from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
 
@@ -37,6 +38,10 @@ class CloneConfig:
     max_grad_norm: float = 0.5
     holdout_every: int = 10   # every k-th episode is held out (0: none)
     log_std: float = -1.5     # the written file's action log-std (PPO fine-tuning starts from it)
+    # Steps whose label departs from the motion the observation shows weigh more: 1 + k *
+    # |label - velocity|^2 over vx, vy, vz (both in limit units). A clone otherwise learns to
+    # continue the motion it sees and never the decision to change it (docs/imitation.md).
+    decision_weight: float = 0.0
     seed: int = 0
 
 
@@ -58,12 +63,17 @@ def _batch(eps: Sequence[Episode]):
             torch.from_numpy(mask))
 
 
-def clone_loss(model: PolicyNet, eps: Sequence[Episode]) -> torch.Tensor:
-    """Mean over real steps of the squared error of the mean action, summed over dimensions."""
+def clone_loss(model: PolicyNet, eps: Sequence[Episode], decision_weight: float = 0.0) -> torch.Tensor:
+    """Weighted mean over real steps of the squared error of the mean action, summed over
+    dimensions (weights: CloneConfig.decision_weight)."""
     obs, starts, steps, target, mask = _batch(eps)
     mean = model(obs, starts, steps).mean
     err = ((mean - target) ** 2).sum(-1)
-    return (err * mask).sum() / mask.sum()
+    w = mask.to(err.dtype)
+    if decision_weight > 0.0:
+        velocity = obs[..., LIDAR_BINS:LIDAR_BINS + 3]  # body-frame velocity / action limits
+        w = w * (1.0 + decision_weight * ((target[..., :3] - velocity) ** 2).sum(-1))
+    return (err * w).sum() / w.sum()
 
 
 def split(eps: List[Episode], every: int):
@@ -118,7 +128,7 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
             model.train()
             total = steps = 0.0
             for part in _batches(train, cfg.episodes_per_batch, rng):
-                loss = clone_loss(model, part)
+                loss = clone_loss(model, part, cfg.decision_weight)
                 opt.zero_grad()
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
@@ -151,6 +161,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
     p.add_argument("--holdout", type=int, default=CloneConfig.holdout_every, help="hold out every k-th episode (0: none)")
+    p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
+                   help="extra weight of steps whose label departs from the observed motion")
     p.add_argument("--log-std", type=float, default=CloneConfig.log_std, help="action log-std of the written file")
     p.add_argument("--seed", type=int, default=CloneConfig.seed)
     p.add_argument("--threads", type=int, default=2)
@@ -174,7 +186,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"imitation: {len(eps)} episodes, {steps} steps, expert flew {np.mean([e.expert_share for e in eps]):.0%}"
               f" of the steps; {c.variant} model", file=sys.stderr)
         res = clone(model, eps, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
-                                            holdout_every=args.holdout, log_std=args.log_std, seed=args.seed), args.log)
+                                            holdout_every=args.holdout, log_std=args.log_std,
+                                            decision_weight=args.decision_weight, seed=args.seed), args.log)
         sha = write_weight_file(args.out, model, policy_version=args.policy_version, training_step=steps)
     except (DemoFileError, WeightFileError, ValueError, OSError) as err:
         print(f"imitation: {err}", file=sys.stderr)

@@ -21,6 +21,9 @@
 //   episode shorter than quota/N steps and none could reach the goal) and their memory spans
 //   the whole episode as in deployment; the chunk after the swap carries the LSTM state before
 //   its first step and keeps memory_start, so the trainer replays it exactly.
+// - Imitation data (params.expert, deterministic only; docs/imitation.md): one OraclePilot per
+//   env labels every step; the step flies the label (plus expert_noise) with probability
+//   expert_share, else the policy's mean, and the demo sink gets (observation, label, flown).
 //
 // Not thread-safe: one thread calls everything.
 #pragma once

@@ -23,12 +23,11 @@ import time
 from typing import List, Optional
 
 import numpy as np
-import torch
 
 from ppo_trainer.demos import DemoFileError, episodes, read_demos
 from ppo_trainer.evaluate import EvaluationError, find_worker, read_episodes_csv
-from ppo_trainer.imitation import CloneConfig, clone
-from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet
+from ppo_trainer.imitation import CloneConfig, clone, start_model
+from ppo_trainer.model import VARIANTS
 from ppo_trainer.threads import set_compute_threads
 from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
 
@@ -128,11 +127,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     os.makedirs(run, exist_ok=True)
     log_path = os.path.join(run, "dagger.csv")
     try:
-        if args.init:
-            model, _ = load_policy(args.init)
-        else:
-            torch.manual_seed(args.seed)
-            model = PolicyNet(PolicyConfig(variant=args.variant))
+        model = start_model(args.init, args.variant, args.seed)
         start = 0
         while os.path.exists(os.path.join(run, f"policy_{start}.uavw")):
             start += 1

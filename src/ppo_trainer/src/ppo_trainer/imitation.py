@@ -151,6 +151,14 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
     return result
 
 
+def start_model(init: Optional[str], variant: str, seed: int) -> PolicyNet:
+    """The student to clone into: the weight file init, else a fresh variant model."""
+    if init:
+        return load_policy(init)[0]
+    torch.manual_seed(seed)
+    return PolicyNet(PolicyConfig(variant=variant))
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(description="Behaviour cloning from demonstration files (docs/imitation.md).")
     p.add_argument("--demos", nargs="+", required=True, help="demonstration files (rollout_worker --demo_out)")
@@ -171,11 +179,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = p.parse_args(argv)
     set_compute_threads(args.threads)
     try:
-        if args.init:
-            model, _ = load_policy(args.init)
-        else:
-            torch.manual_seed(args.seed)
-            model = PolicyNet(PolicyConfig(variant=args.variant))
+        model = start_model(args.init, args.variant, args.seed)
         c = model.config
         if not c.log_std_min <= args.log_std <= c.log_std_max:
             raise ValueError(f"--log-std {args.log_std} is outside [{c.log_std_min}, {c.log_std_max}]")

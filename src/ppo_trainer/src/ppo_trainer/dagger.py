@@ -58,11 +58,11 @@ def plot(run: str) -> None:
     it = [int(r["iteration"]) for r in rows]
     for key, label in (("success_static", "static"), ("success_movers", "with movers"), ("share", "oracle share")):
         a.plot(it, [100 * float(r[key]) for r in rows], "o-" if key != "share" else "k:", label=label)
-    a.set(xlabel="DAgger iteration (its student flies the next one's episodes)", ylabel="%", ylim=(0, 102),
+    a.set(xlabel="DAgger iteration (flown by the previous iteration's student)", ylabel="%", ylim=(0, 102),
           title="flown episodes")
     a.legend()
     x = np.arange(len(epochs))
-    b.plot(x, [float(e["train_loss"]) for e in epochs], label="training")
+    b.plot(x, [float(e["train_loss"]) for e in epochs], label="training (as weighted in cloning)")
     b.plot(x, [float(e["holdout_loss"]) for e in epochs], label="held out")
     b.set(xlabel="cloning epoch (all iterations)", ylabel="squared error of the mean action", title="cloning")
     b.legend()

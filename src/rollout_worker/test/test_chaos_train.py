@@ -20,7 +20,9 @@ def test_five_sigkills_of_the_trainer_leave_a_whole_log_and_verified_weights(tmp
     config = tmp_path / "trainer.yaml"
     config.write_text("variant: mlp\nsteps_per_update: 256\nprogress_bar: false\n")
     run_dir = tmp_path / "run"
-    env = dict(os.environ, KILLS="5", STEPS="20000", WORKERS="1", ENVS="4", KILL_WINDOW_S="5",
+    # Every kill must land before the run ends: on an idle core this worker trains ~2,400 steps/s,
+    # so five windows of 3 s (each start's first ~1 s is start-up) stay well short of 40,000.
+    env = dict(os.environ, KILLS="5", STEPS="40000", WORKERS="1", ENVS="4", KILL_WINDOW_S="3",
                CHAOS_SEED=str(os.getpid()), RUN_DIR=str(run_dir), TRAINER_CONFIG=str(config),
                PREFIX=f"RWCHAOS{os.getpid()}_", UAVNAV_LCM_URL=URL, ROLLOUT_WORKER=str(find_worker()))
     res = subprocess.run(["bash", str(ROOT / "scripts" / "chaos_train.sh")], cwd=ROOT, env=env,
@@ -33,4 +35,4 @@ def test_five_sigkills_of_the_trainer_leave_a_whole_log_and_verified_weights(tmp
     assert log.count("[ppo_trainer] variant") == 6, log[-3000:]
     with open(run_dir / "logs" / "updates.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert int(rows[-1]["training_step"]) >= 20000
+    assert int(rows[-1]["training_step"]) >= 40000

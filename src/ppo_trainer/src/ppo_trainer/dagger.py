@@ -20,11 +20,11 @@ import shutil
 import subprocess
 import sys
 import time
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 import numpy as np
 
-from ppo_trainer.demos import DemoFileError, episodes, read_demos
+from ppo_trainer.demos import DemoFileError, Episode, episodes, read_demos
 from ppo_trainer.evaluate import EvaluationError, find_worker, read_episodes_csv
 from ppo_trainer.imitation import CloneConfig, clone, start_model
 from ppo_trainer.model import VARIANTS
@@ -140,11 +140,14 @@ def main(argv: Optional[List[str]] = None) -> int:
             print(f"dagger: resuming after iteration {start - 1}", file=sys.stderr)
         if start == 0 and os.path.exists(log_path):
             os.remove(log_path)
+        by_file: Dict[str, List[Episode]] = {}  # every demonstration file's episodes, once read
         for k in range(start, args.iterations):
             share = shares[min(k, len(shares) - 1)]
             t0 = time.monotonic()
-            flown_demos = [read_demos(f) for f in collect(student, run, k, share, args)]
-            flown_eps = episodes(flown_demos, model.config.obs_version)
+            flown_files = collect(student, run, k, share, args)
+            for f in flown_files:
+                by_file[f] = episodes([read_demos(f)], model.config.obs_version)
+            flown_eps = [e for f in flown_files for e in by_file[f]]
             flown = []
             for w in range(args.workers):
                 path = os.path.join(run, f"episodes_{k}_{w}.csv")
@@ -153,7 +156,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             t1 = time.monotonic()
             files = sorted(os.path.join(run, f) for f in os.listdir(run)
                            if f.startswith("demos_") and f.endswith(".bin"))
-            data = episodes([read_demos(f) for f in files], model.config.obs_version)
+            for f in files:  # an earlier iteration's (or a resumed run's) files are read once
+                if f not in by_file:
+                    by_file[f] = episodes([read_demos(f)], model.config.obs_version)
+            data = [e for f in files for e in by_file[f]]
             res = clone(model, data, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
                                                     decision_weight=args.decision_weight, seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))

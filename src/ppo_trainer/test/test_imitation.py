@@ -112,7 +112,7 @@ def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion():
     labels = rng.uniform(-1, 1, (5, 4)).astype(np.float32)
     obs[:4, 360:363] = labels[:4, :3]  # the motion shows the label: weight 1
     obs[4, 360:363] = labels[4, :3] - 0.5  # a decision: weight 1 + k * 0.75
-    ep = demos.Episode(source="x", layout=0, movers=0, obs=obs, expert_u=labels, expert_share=1.0, goal=False)
+    ep = demos.Episode(source="x", layout=0, movers=0, obs=obs, expert_u=labels, expert_share=1.0, goal=False, ended=True)
     with torch.no_grad():
         mean = model(torch.from_numpy(obs)[None], torch.tensor([[True, False, False, False, False]]),
                      torch.arange(5)[None]).mean[0].numpy()
@@ -134,6 +134,21 @@ def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):
     assert (run / "dagger.png").stat().st_size > 0
     assert read_weight_file(str(run / "policy_final.uavw")).header["policy_version"] == 1
     assert sorted(p.name for p in run.glob("demos_*")) == ["demos_0_0.bin", "demos_0_1.bin"]
+
+
+def test_the_step_budget_cuts_the_flights_and_ends_the_run(student, tmp_path, capfd):
+    run = tmp_path / "run"
+    init_steps = int(read_weight_file(student).header["training_step"])
+    code = dagger.main(["--run", str(run), "--init", student, "--iterations", "3", "--episodes", "2",
+                        "--layouts", "1", "--epochs", "2,1", "--workers", "2", "--envs", "1", "--threads", "1",
+                        "--step-budget", str(init_steps + 200)])
+    assert code == 0
+    rows = list(csv.DictReader(open(run / "dagger.csv")))
+    # 100 steps per worker end both episodes early (the oracle needs ~200 for the corridor):
+    # no flight completes, and nothing is left for a second iteration.
+    assert len(rows) == 1 and int(rows[0]["data_steps"]) == 200 and int(rows[0]["episodes"]) == 0
+    assert read_weight_file(str(run / "policy_final.uavw")).header["training_step"] == init_steps + 200
+    assert "step budget spent" in capfd.readouterr().err
 
 
 def test_bad_input_is_refused_by_name(student, tmp_path):

@@ -4,11 +4,14 @@ the oracle's action with probability `share`, else the student's mean), the labe
 the data set, and the student is cloned again on all of it (ppo_trainer.imitation).
 
     python -m ppo_trainer.dagger --run runs/dagger [--init start.uavw | --variant dual]
-        [--iterations 5] [--shares 1,0.5,0.25,0] [--episodes 96] [--layouts 0-11,200-399]
+        [--iterations 5] [--shares 1,0.5,0.25,0] [--epochs 3,2] [--episodes 96] [--layouts 0-11,200-399]
+        [--step-budget 3000000]
 
 One row per iteration in RUN/dagger.csv (the share, the flown episodes' success and collisions,
 data size, losses); the student after iteration k is RUN/policy_k.uavw, the last one also
 RUN/policy_final.uavw. A run directory that already holds policy_k.uavw resumes after it.
+With --step-budget the run stops once its environment steps (the start file's training steps
+and every labelled step flown) reach the budget; the last iteration's flights are cut to fit.
 """
 
 from __future__ import annotations
@@ -71,8 +74,11 @@ def plot(run: str) -> None:
     plt.close(fig)
 
 
-def collect(student: str, run: str, k: int, share: float, args: argparse.Namespace) -> List[str]:
-    """Flies the iteration's episodes in args.workers parallel workers; returns their demo files."""
+def collect(student: str, run: str, k: int, share: float, args: argparse.Namespace,
+            max_steps_per_worker: int = 0) -> List[str]:
+    """Flies the iteration's episodes in args.workers parallel workers, each stopping after
+    max_steps_per_worker steps when that is > 0 (the last episodes may then be cut); returns
+    their demo files."""
     worker = find_worker()
     procs, demos = [], []
     per = [args.episodes // args.workers + (w < args.episodes % args.workers) for w in range(args.workers)]
@@ -86,15 +92,28 @@ def collect(student: str, run: str, k: int, share: float, args: argparse.Namespa
                f"--demo_out={demo}.tmp",
                f"--episodes_csv={os.path.join(run, f'episodes_{k}_{w}.csv')}", "--status_period_s=0",
                f"--producer_id={w + 1}"] + list(args.worker_arg)
+        if max_steps_per_worker > 0:
+            cmd.append(f"--max_steps={max_steps_per_worker}")
         procs.append((subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True), demo))
     for proc, demo in procs:
         _, err = proc.communicate()
-        if proc.returncode != 0:
+        cut = proc.returncode == 3 and max_steps_per_worker > 0  # exit 3: stopped before its last episode
+        if proc.returncode != 0 and not cut:
             why = [line for line in err.splitlines() if line.startswith("rollout_worker:")]
             raise EvaluationError(why[-1] if why else f"rollout_worker exited {proc.returncode}")
         os.replace(demo + ".tmp", demo)  # only a complete collection counts on resume
         demos.append(demo)
     return demos
+
+
+def _all_episodes(run: str, by_file: Dict[str, List[Episode]], obs_version: int) -> List[Episode]:
+    """Every demonstration file's episodes in the run, in file order; a file is read once and
+    kept in by_file (an earlier iteration's, or a resumed run's)."""
+    files = sorted(os.path.join(run, f) for f in os.listdir(run) if f.startswith("demos_") and f.endswith(".bin"))
+    for f in files:
+        if f not in by_file:
+            by_file[f] = episodes([read_demos(f)], obs_version)
+    return [e for f in files for e in by_file[f]]
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -108,32 +127,39 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--noise", type=float, default=0.0,
                    help="standard deviation of the noise on the oracle's flown actions (DART; labels stay clean)")
     p.add_argument("--layouts", default="0-11,200-399")
-    p.add_argument("--epochs", type=int, default=10, help="cloning epochs over all data, per iteration")
+    p.add_argument("--epochs", default="10", help="cloning epochs over all data per iteration; the last repeats")
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
     p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
                    help="extra weight of steps whose label departs from the observed motion (imitation)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--step-budget", type=int, default=0,
+                   help="environment steps in all, the start file's training steps included (0: no limit)")
     p.add_argument("--workers", type=int, default=2, help="parallel rollout workers")
     p.add_argument("--envs", type=int, default=8, help="environments per worker")
     p.add_argument("--threads", type=int, default=2, help="torch threads while cloning")
     p.add_argument("--worker-arg", action="append", default=[], help="extra rollout_worker flag (repeatable)")
     args = p.parse_args(argv)
-    shares = [float(x) for x in args.shares.split(",")]
-    if not shares or not all(0.0 <= s <= 1.0 for s in shares) or args.iterations < 1 or args.workers < 1:
-        p.error("--shares must be numbers in [0, 1]; --iterations and --workers >= 1")
+    try:
+        shares = [float(x) for x in args.shares.split(",")]
+        epochs = [int(x) for x in args.epochs.split(",")]
+    except ValueError:
+        p.error("--shares and --epochs must be comma-separated numbers")
+    if not all(0.0 <= s <= 1.0 for s in shares) or not all(e >= 1 for e in epochs) or args.iterations < 1 \
+            or args.workers < 1 or args.step_budget < 0:
+        p.error("--shares must be numbers in [0, 1]; --epochs, --iterations and --workers >= 1; --step-budget >= 0")
     set_compute_threads(args.threads)
     run = args.run
     os.makedirs(run, exist_ok=True)
     log_path = os.path.join(run, "dagger.csv")
     try:
-        model = start_model(args.init, args.variant, args.seed)
+        model, init_steps = start_model(args.init, args.variant, args.seed)
         start = 0
         while os.path.exists(os.path.join(run, f"policy_{start}.uavw")):
             start += 1
         student = os.path.join(run, "policy_init.uavw")
         if start == 0:
-            write_weight_file(student, model)
+            write_weight_file(student, model, training_step=init_steps)
         else:
             student = os.path.join(run, f"policy_{start - 1}.uavw")
             model, _ = load_policy(student)
@@ -143,28 +169,35 @@ def main(argv: Optional[List[str]] = None) -> int:
         by_file: Dict[str, List[Episode]] = {}  # every demonstration file's episodes, once read
         for k in range(start, args.iterations):
             share = shares[min(k, len(shares) - 1)]
+            per_worker = 0
+            if args.step_budget:
+                # A worker stops at its first tick at or past max_steps; a tick adds at most
+                # `envs` steps, so the per-worker cap leaves room for one tick.
+                spent = init_steps + sum(len(e.obs) for e in _all_episodes(run, by_file, model.config.obs_version))
+                per_worker = (args.step_budget - spent) // args.workers - (args.envs - 1)
+                if per_worker <= 0:
+                    print(f"dagger: step budget spent ({spent} of {args.step_budget} steps) before iteration {k}",
+                          file=sys.stderr)
+                    break
             t0 = time.monotonic()
-            flown_files = collect(student, run, k, share, args)
+            flown_files = collect(student, run, k, share, args, per_worker)
             for f in flown_files:
                 by_file[f] = episodes([read_demos(f)], model.config.obs_version)
-            flown_eps = [e for f in flown_files for e in by_file[f]]
+            flown_eps = [e for f in flown_files for e in by_file[f] if e.ended]
             flown = []
             for w in range(args.workers):
                 path = os.path.join(run, f"episodes_{k}_{w}.csv")
                 if os.path.exists(path):
                     flown += read_episodes_csv(path)
             t1 = time.monotonic()
-            files = sorted(os.path.join(run, f) for f in os.listdir(run)
-                           if f.startswith("demos_") and f.endswith(".bin"))
-            for f in files:  # an earlier iteration's (or a resumed run's) files are read once
-                if f not in by_file:
-                    by_file[f] = episodes([read_demos(f)], model.config.obs_version)
-            data = [e for f in files for e in by_file[f]]
-            res = clone(model, data, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
+            data = _all_episodes(run, by_file, model.config.obs_version)
+            res = clone(model, data, CloneConfig(epochs=epochs[min(k, len(epochs) - 1)], lr=args.lr,
+                                                    episodes_per_batch=args.batch,
                                                     decision_weight=args.decision_weight, seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))
             student = os.path.join(run, f"policy_{k}.uavw")
-            write_weight_file(student, model, policy_version=k + 1, training_step=sum(len(e.obs) for e in data))
+            write_weight_file(student, model, policy_version=k + 1,
+                              training_step=init_steps + sum(len(e.obs) for e in data))
             row = {"iteration": k, "share": share, "episodes": len(flown),
                    "success": np.mean([r["outcome"] == "success" for r in flown]) if flown else float("nan"),
                    "success_static": _rate([e.goal for e in flown_eps if e.movers == 0]),

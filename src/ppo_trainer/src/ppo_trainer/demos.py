@@ -42,6 +42,7 @@ class Episode:
     expert_u: np.ndarray  # (T, act_dim) float32
     expert_share: float   # of the steps the expert flew
     goal: bool            # terminated with a positive last reward: the goal bonus (a crash's is negative)
+    ended: bool           # its last step terminated or truncated it (a worker stopped by max_steps cuts some)
 
 
 def read_demos(path: str) -> Demos:
@@ -82,5 +83,6 @@ def episodes(demos: Sequence[Demos], obs_version: int) -> List[Episode]:
                                movers=int(e["movers"][0]),
                                obs=np.ascontiguousarray(e["obs"]), expert_u=np.ascontiguousarray(e["expert_u"]),
                                expert_share=float(np.mean((e["flags"] & FLAG_EXPERT) != 0)),
-                               goal=bool(last & FLAG_TERMINATED) and float(e["reward"][-1]) > 0.0))
+                               goal=bool(last & FLAG_TERMINATED) and float(e["reward"][-1]) > 0.0,
+                               ended=bool(last & (FLAG_TERMINATED | FLAG_TRUNCATED))))
     return out

@@ -17,7 +17,7 @@ import math
 import os
 import sys
 from dataclasses import dataclass
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -151,12 +151,14 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
     return result
 
 
-def start_model(init: Optional[str], variant: str, seed: int) -> PolicyNet:
-    """The student to clone into: the weight file init, else a fresh variant model."""
+def start_model(init: Optional[str], variant: str, seed: int) -> Tuple[PolicyNet, int]:
+    """The student to clone into and the training steps it already has: the weight file init
+    (its header's training_step), else a fresh variant model (0)."""
     if init:
-        return load_policy(init)[0]
+        model, wf = load_policy(init)
+        return model, int(wf.header["training_step"])
     torch.manual_seed(seed)
-    return PolicyNet(PolicyConfig(variant=variant))
+    return PolicyNet(PolicyConfig(variant=variant)), 0
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -179,7 +181,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = p.parse_args(argv)
     set_compute_threads(args.threads)
     try:
-        model = start_model(args.init, args.variant, args.seed)
+        model, _ = start_model(args.init, args.variant, args.seed)
         c = model.config
         if not c.log_std_min <= args.log_std <= c.log_std_max:
             raise ValueError(f"--log-std {args.log_std} is outside [{c.log_std_min}, {c.log_std_max}]")

@@ -1,5 +1,5 @@
 # Every target does its own set-up (scripts/setup.sh is idempotent and quick when all is there).
-.PHONY: setup build test bench fly train imitate eval select clean
+.PHONY: setup build test bench fly train recipe imitate eval select clean
 
 setup:
 	bash scripts/setup.sh
@@ -29,6 +29,12 @@ ENVS ?= 8
 LAYOUTS ?= 0-5
 train: build
 	VARIANT=$(VARIANT) STEPS=$(STEPS) WORKERS=$(WORKERS) ENVS=$(ENVS) LAYOUTS=$(LAYOUTS) INIT_WEIGHTS="$(INIT_WEIGHTS)" TRAINER_CONFIG="$(TRAINER_CONFIG)" bash scripts/train.sh
+
+# The whole recipe (scripts/recipe.sh, docs/training.md "The recipe"): PPO on the static layouts,
+# then DAgger from the privileged oracle, 3M environment steps in all.
+#   make recipe [SEED=2] [RUN_DIR=runs/recipe_s2]
+recipe: build
+	SEED="$(or $(SEED),2)" RUN_DIR="$(RUN_DIR)" bash scripts/recipe.sh
 
 # Imitation (docs/imitation.md): DAgger from the privileged oracle into RUN_DIR (default
 # runs/dagger), the student VARIANT or INIT_WEIGHTS; DAGGER_ARGS passes further flags, e.g.

@@ -1,7 +1,8 @@
 """Imitation from the privileged oracle (docs/imitation.md): the demonstration files the rollout
 worker writes with `--expert=oracle` read back as whole episodes with the expert's labels; a
 mixture share of 0 flies the student's mean and 1 the oracle's; cloning fits a small data set;
-one DAgger iteration writes its student and its log row; bad input is refused by name."""
+one DAgger iteration writes its student and its log row; the step budget cuts the flights and
+ends the run; the recipe's YAML sets the options; bad input is refused by name."""
 
 from __future__ import annotations
 
@@ -149,6 +150,19 @@ def test_the_step_budget_cuts_the_flights_and_ends_the_run(student, tmp_path, ca
     assert len(rows) == 1 and int(rows[0]["data_steps"]) == 200 and int(rows[0]["episodes"]) == 0
     assert read_weight_file(str(run / "policy_final.uavw")).header["training_step"] == init_steps + 200
     assert "step budget spent" in capfd.readouterr().err
+
+
+def test_the_recipe_config_sets_the_options_and_flags_win(tmp_path):
+    recipe = Path(__file__).parent.parent / "config" / "dagger_recipe.yaml"
+    p = dagger.build_parser()
+    p.set_defaults(**dagger.read_config(str(recipe), p))
+    args = p.parse_args(["--run", "r", "--epochs", "1"])
+    assert args.shares == "1,0.5,0" and args.decision_weight == 10 and args.step_budget == 3_000_000
+    assert args.epochs == "1" and args.episodes == 384
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("decision-wieght: 10\n")
+    assert dagger.main(["--run", str(tmp_path / "r"), "--config", str(bad)]) == 2
+    assert not (tmp_path / "r").exists()
 
 
 def test_bad_input_is_refused_by_name(student, tmp_path):

@@ -3,7 +3,7 @@ flies fixed episodes through the rollout worker while the oracle labels every st
 the oracle's action with probability `share`, else the student's mean), the labelled steps join
 the data set, and the student is cloned again on all of it (ppo_trainer.imitation).
 
-    python -m ppo_trainer.dagger --run runs/dagger [--init start.uavw | --variant dual]
+    python -m ppo_trainer.dagger --run runs/dagger [--config dagger.yaml] [--init start.uavw | --variant dual]
         [--iterations 5] [--shares 1,0.5,0.25,0] [--epochs 3,2] [--episodes 96] [--layouts 0-11,200-399]
         [--step-budget 3000000]
 
@@ -23,7 +23,7 @@ import shutil
 import subprocess
 import sys
 import time
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 
@@ -116,9 +116,32 @@ def _all_episodes(run: str, by_file: Dict[str, List[Episode]], obs_version: int)
     return [e for f in files for e in by_file[f]]
 
 
-def main(argv: Optional[List[str]] = None) -> int:
+def read_config(path: str, p: argparse.ArgumentParser) -> Dict[str, Any]:
+    """A YAML mapping of this command's options (`decision-weight` or `decision_weight`; lists
+    for the shares and epochs), to be set as the parser's defaults: flags given still win."""
+    import yaml
+
+    with open(path) as f:
+        try:
+            cfg = yaml.safe_load(f) or {}
+        except yaml.YAMLError as err:
+            raise ValueError(f"{path}: not YAML ({err})") from None
+    if not isinstance(cfg, dict):
+        raise ValueError(f"{path}: expected a mapping of dagger options")
+    dests = {a.dest for a in p._actions} - {"help", "config", "run"}
+    out: Dict[str, Any] = {}
+    for key, value in cfg.items():
+        dest = str(key).replace("-", "_")
+        if dest not in dests:
+            raise ValueError(f"{path}: unknown dagger option '{key}' (known: {', '.join(sorted(dests))})")
+        out[dest] = ",".join(str(v) for v in value) if isinstance(value, list) else value
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description="DAgger from the privileged oracle (docs/imitation.md).")
     p.add_argument("--run", required=True, help="run directory (created; resumed when it holds policy_k files)")
+    p.add_argument("--config", help="YAML of these options (src/ppo_trainer/config/dagger_recipe.yaml); flags win")
     p.add_argument("--init", help="the first student (else a fresh --variant model)")
     p.add_argument("--variant", choices=VARIANTS, default="dual")
     p.add_argument("--iterations", type=int, default=5)
@@ -139,6 +162,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--envs", type=int, default=8, help="environments per worker")
     p.add_argument("--threads", type=int, default=2, help="torch threads while cloning")
     p.add_argument("--worker-arg", action="append", default=[], help="extra rollout_worker flag (repeatable)")
+    return p
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = build_parser()
+    config = p.parse_known_args(argv)[0].config
+    if config:
+        try:
+            p.set_defaults(**read_config(config, p))
+        except (OSError, ValueError) as err:
+            print(f"dagger: {err}", file=sys.stderr)
+            return 2
     args = p.parse_args(argv)
     try:
         shares = [float(x) for x in args.shares.split(",")]

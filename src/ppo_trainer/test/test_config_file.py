@@ -64,7 +64,8 @@ def test_unknown_keys_in_a_file_over_a_base_are_still_refused(tmp_path: Path) ->
 
 
 def test_the_shipped_recipe_yamls_resolve_over_their_bases() -> None:
-    # The shipped dual's two phases (dual_gate.md): trainer_generated.yaml, then trainer_movers_v4.yaml.
+    # The shipped dual's PPO phase (dual_gate.md) is trainer_generated.yaml; trainer_movers_v4.yaml is the
+    # fine-tune of the file shipped before it (results/dual_gate_av_s2.uavw).
     config = Path(__file__).resolve().parents[1] / "config"
     gen = TrainerConfig.from_yaml(str(config / "trainer_generated.yaml"))
     ft = TrainerConfig.from_yaml(str(config / "trainer_movers_v4.yaml"))

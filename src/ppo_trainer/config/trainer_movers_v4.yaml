@@ -1,4 +1,5 @@
-# ppo_trainer: the second phase of the shipped dual (docs/training.md, "The mover count"): a file
+# ppo_trainer: the second phase of the dual shipped until the thirteenth session (now
+# results/dual_gate_av_s2.uavw; docs/training.md, "The mover count"): a file
 # from the middle of a trainer_generated.yaml run (version 240 at 1.99M steps) fine-tuned for 1M
 # steps on layouts 0-11 and 200-399 (movers in half the episodes), with two movers per dynamic
 # layout and contacts at -50 in training (worker flags; evaluation flies the task). Used as

@@ -105,6 +105,24 @@ def test_cloning_fits_the_oracles_actions(oracle_demos, tmp_path):
     assert float(model.actor_logstd[0]) == imitation.CloneConfig.log_std
 
 
+def test_clone_steps_replace_epochs_and_may_end_mid_pass(tmp_path):
+    rng = np.random.default_rng(2)
+    eps = [demos.Episode(source="x", layout=0, movers=0, obs=rng.uniform(0, 1, (3, 371)).astype(np.float32),
+                         expert_u=rng.uniform(-1, 1, (3, 4)).astype(np.float32), expert_share=1.0, goal=False,
+                         ended=True) for _ in range(4)]
+    torch.manual_seed(0)
+    model = PolicyNet(PolicyConfig(variant="mlp"))
+    before = [q.detach().clone() for q in model.parameters()]
+    log = tmp_path / "log.csv"
+    imitation.clone(model, eps, imitation.CloneConfig(epochs=50, steps=6, lr=1e-3, episodes_per_batch=1,
+                                                      holdout_every=0), str(log))
+    rows = list(csv.DictReader(open(log)))
+    # 4 batches a pass: one whole pass, then 2 steps of the next; the rate is set per pass.
+    assert [r["epoch"] for r in rows] == ["1", "1.5"]
+    assert [float(r["lr"]) for r in rows] == pytest.approx([1e-3, 1e-3 * (1 - 4 / 6)], rel=1e-2)
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
+
+
 def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion():
     torch.manual_seed(1)
     model = PolicyNet(PolicyConfig(variant="mlp"))

@@ -4,7 +4,8 @@ the oracle's action with probability `share`, else the student's mean), the labe
 the data set, and the student is cloned again on all of it (ppo_trainer.imitation).
 
     python -m ppo_trainer.dagger --run runs/dagger [--config dagger.yaml] [--init start.uavw | --variant dual]
-        [--iterations 5] [--shares 1,0.5,0.25,0] [--epochs 3,2] [--episodes 96] [--layouts 0-11,200-399]
+        [--iterations 5] [--shares 1,0.5,0.25,0] [--epochs 3,2 | --clone-steps N] [--episodes 96]
+        [--layouts 0-11,200-399]
         [--step-budget 3000000]
 
 One row per iteration in RUN/dagger.csv (the share, the flown episodes' success and collisions,
@@ -151,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="standard deviation of the noise on the oracle's flown actions (DART; labels stay clean)")
     p.add_argument("--layouts", default="0-11,200-399")
     p.add_argument("--epochs", default="10", help="cloning epochs over all data per iteration; the last repeats")
+    p.add_argument("--clone-steps", type=int, default=0,
+                   help="gradient steps per iteration's clone instead of --epochs passes (0: --epochs)")
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
     p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
@@ -181,8 +184,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     except ValueError:
         p.error("--shares and --epochs must be comma-separated numbers")
     if not all(0.0 <= s <= 1.0 for s in shares) or not all(e >= 1 for e in epochs) or args.iterations < 1 \
-            or args.workers < 1 or args.step_budget < 0:
-        p.error("--shares must be numbers in [0, 1]; --epochs, --iterations and --workers >= 1; --step-budget >= 0")
+            or args.workers < 1 or args.step_budget < 0 or args.clone_steps < 0:
+        p.error("--shares must be numbers in [0, 1]; --epochs, --iterations and --workers >= 1; "
+                "--step-budget and --clone-steps >= 0")
     set_compute_threads(args.threads)
     run = args.run
     os.makedirs(run, exist_ok=True)
@@ -226,7 +230,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                     flown += read_episodes_csv(path)
             t1 = time.monotonic()
             data = _all_episodes(run, by_file, model.config.obs_version)
-            res = clone(model, data, CloneConfig(epochs=epochs[min(k, len(epochs) - 1)], lr=args.lr,
+            res = clone(model, data, CloneConfig(epochs=epochs[min(k, len(epochs) - 1)], steps=args.clone_steps,
+                                                    lr=args.lr,
                                                     episodes_per_batch=args.batch,
                                                     decision_weight=args.decision_weight, seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))

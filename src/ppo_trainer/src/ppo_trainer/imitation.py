@@ -3,9 +3,10 @@ regressed onto the expert's over whole episodes, in the full-sequence form PPO t
 from step 0, as the producers fly), and the result is written as a weight file.
 
     python -m ppo_trainer.imitation --demos runs/dg/demos_0.bin [...] --out policy.uavw
-        [--init start.uavw | --variant dual] [--epochs 20] [--lr 3e-4]
+        [--init start.uavw | --variant dual] [--epochs 20 | --steps N] [--lr 3e-4]
 
-One CSV row per epoch (--log): training and held-out loss. The held-out episodes (--holdout,
+One CSV row per epoch (--log; the epoch column counts passes done, fractional for a last
+partial pass under --steps): training and held-out loss. The held-out episodes (--holdout,
 every k-th) are never trained on.
 """
 
@@ -42,6 +43,10 @@ class CloneConfig:
     # |label - velocity|^2 over vx, vy, vz (both in limit units). A clone otherwise learns to
     # continue the motion it sees and never the decision to change it (docs/imitation.md).
     decision_weight: float = 0.0
+    # > 0: exactly this many gradient steps instead of `epochs` passes (passes over the data
+    # repeat, reshuffled, and the last may be partial). DAgger's data grows every iteration;
+    # a fixed number of steps keeps each clone's cost flat.
+    steps: int = 0
     seed: int = 0
 
 
@@ -120,29 +125,39 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
         if new:
             writer.writerow(["epoch", "train_loss", "holdout_loss", "train_episodes", "holdout_episodes", "lr"])
     result = {}
+    per_pass = math.ceil(len(train) / cfg.episodes_per_batch)
+    total_steps = cfg.steps if cfg.steps > 0 else cfg.epochs * per_pass
+    done = 0
     try:
-        for epoch in tqdm(range(cfg.epochs), desc="imitation", unit="epoch"):
-            lr = cfg.lr * (1.0 - epoch / cfg.epochs)  # linear to 0, as PPO anneals
-            for g in opt.param_groups:
-                g["lr"] = lr
-            model.train()
-            total = steps = 0.0
-            for part in _batches(train, cfg.episodes_per_batch, rng):
-                loss = clone_loss(model, part, cfg.decision_weight)
-                opt.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
-                opt.step()
-                n = sum(len(e.obs) for e in part)
-                total += float(loss) * n
-                steps += n
-            model.eval()
-            result = {"epoch": epoch, "train_loss": total / steps,
-                      "holdout_loss": evaluate_loss(model, held, cfg.episodes_per_batch)}
-            if writer:
-                writer.writerow([epoch, f"{result['train_loss']:.6f}", f"{result['holdout_loss']:.6f}", len(train),
-                                 len(held), f"{lr:.3g}"])
-                log_file.flush()
+        with tqdm(total=total_steps, desc="imitation", unit="step") as bar:
+            while done < total_steps:
+                # One pass over the training episodes (or the part of one that the steps leave),
+                # a CSV row after each; the rate, set per pass, falls linearly to 0 as PPO's.
+                lr = cfg.lr * (1.0 - done / total_steps)
+                for g in opt.param_groups:
+                    g["lr"] = lr
+                model.train()
+                total = steps = 0.0
+                for part in _batches(train, cfg.episodes_per_batch, rng):
+                    if done == total_steps:
+                        break
+                    loss = clone_loss(model, part, cfg.decision_weight)
+                    opt.zero_grad()
+                    loss.backward()
+                    torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+                    opt.step()
+                    n = sum(len(e.obs) for e in part)
+                    total += float(loss) * n
+                    steps += n
+                    done += 1
+                    bar.update(1)
+                model.eval()
+                result = {"epoch": done / per_pass, "train_loss": total / steps,
+                          "holdout_loss": evaluate_loss(model, held, cfg.episodes_per_batch)}
+                if writer:
+                    writer.writerow([f"{result['epoch']:g}", f"{result['train_loss']:.6f}",
+                                     f"{result['holdout_loss']:.6f}", len(train), len(held), f"{lr:.3g}"])
+                    log_file.flush()
     finally:
         if log_file:
             log_file.close()
@@ -168,6 +183,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--init", help="start from this weight file (else a fresh --variant model)")
     p.add_argument("--variant", choices=VARIANTS, default="dual")
     p.add_argument("--epochs", type=int, default=CloneConfig.epochs)
+    p.add_argument("--steps", type=int, default=CloneConfig.steps,
+                   help="gradient steps instead of --epochs passes (0: use --epochs)")
     p.add_argument("--lr", type=float, default=CloneConfig.lr)
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
     p.add_argument("--holdout", type=int, default=CloneConfig.holdout_every, help="hold out every k-th episode (0: none)")
@@ -191,7 +208,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         steps = sum(len(e.obs) for e in eps)
         print(f"imitation: {len(eps)} episodes, {steps} steps, expert flew {np.mean([e.expert_share for e in eps]):.0%}"
               f" of the steps; {c.variant} model", file=sys.stderr)
-        res = clone(model, eps, CloneConfig(epochs=args.epochs, lr=args.lr, episodes_per_batch=args.batch,
+        res = clone(model, eps, CloneConfig(epochs=args.epochs, steps=args.steps, lr=args.lr, episodes_per_batch=args.batch,
                                             holdout_every=args.holdout, log_std=args.log_std,
                                             decision_weight=args.decision_weight, seed=args.seed), args.log)
         sha = write_weight_file(args.out, model, policy_version=args.policy_version, training_step=steps)

@@ -123,7 +123,7 @@ def test_clone_steps_replace_epochs_and_may_end_mid_pass(tmp_path):
     assert any(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
 
 
-def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion():
+def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion_in_either_loss():
     torch.manual_seed(1)
     model = PolicyNet(PolicyConfig(variant="mlp"))
     rng = np.random.default_rng(0)
@@ -140,6 +140,11 @@ def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion():
     with torch.no_grad():
         assert float(imitation.clone_loss(model, [ep])) == pytest.approx(err.mean(), rel=1e-5)
         assert float(imitation.clone_loss(model, [ep], 4.0)) == pytest.approx((err * w).sum() / w.sum(), rel=1e-5)
+        ae = np.abs(mean - labels).sum(-1)
+        assert float(imitation.clone_loss(model, [ep], 4.0, "absolute")) == pytest.approx((ae * w).sum() / w.sum(),
+                                                                                          rel=1e-5)
+        with pytest.raises(ValueError, match="unknown cloning loss 'huber'"):
+            imitation.clone_loss(model, [ep], 0.0, "huber")
 
 
 def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):

@@ -30,7 +30,7 @@ import numpy as np
 
 from ppo_trainer.demos import DemoFileError, Episode, episodes, read_demos
 from ppo_trainer.evaluate import EvaluationError, find_worker, read_episodes_csv
-from ppo_trainer.imitation import CloneConfig, clone, start_model
+from ppo_trainer.imitation import LOSSES, CloneConfig, clone, start_model
 from ppo_trainer.model import VARIANTS
 from ppo_trainer.threads import set_compute_threads
 from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
@@ -158,6 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", type=int, default=CloneConfig.episodes_per_batch, help="episodes per gradient step")
     p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
                    help="extra weight of steps whose label departs from the observed motion (imitation)")
+    p.add_argument("--loss", choices=LOSSES, default=CloneConfig.loss,
+                   help="cloning error, squared or absolute (imitation; held-out loss always squared)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--step-budget", type=int, default=0,
                    help="environment steps in all, the start file's training steps included (0: no limit)")
@@ -233,7 +235,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             res = clone(model, data, CloneConfig(epochs=epochs[min(k, len(epochs) - 1)], steps=args.clone_steps,
                                                     lr=args.lr,
                                                     episodes_per_batch=args.batch,
-                                                    decision_weight=args.decision_weight, seed=args.seed + k),
+                                                    decision_weight=args.decision_weight, loss=args.loss,
+                                                    seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))
             student = os.path.join(run, f"policy_{k}.uavw")
             write_weight_file(student, model, policy_version=k + 1,

@@ -47,6 +47,11 @@ class CloneConfig:
     # repeat, reshuffled, and the last may be partial). DAgger's data grows every iteration;
     # a fixed number of steps keeps each clone's cost flat.
     steps: int = 0
+    # "absolute": the absolute error instead of the squared one. Where the labels of one
+    # observation split between two answers (left or right, wait or go) the squared error's
+    # best fit is their mean, an answer the oracle never gives; the absolute error's is their
+    # median, the more frequent answer (docs/imitation.md).
+    loss: str = "squared"
     seed: int = 0
 
 
@@ -68,12 +73,19 @@ def _batch(eps: Sequence[Episode]):
             torch.from_numpy(mask))
 
 
-def clone_loss(model: PolicyNet, eps: Sequence[Episode], decision_weight: float = 0.0) -> torch.Tensor:
-    """Weighted mean over real steps of the squared error of the mean action, summed over
-    dimensions (weights: CloneConfig.decision_weight)."""
+LOSSES = ("squared", "absolute")
+
+
+def clone_loss(model: PolicyNet, eps: Sequence[Episode], decision_weight: float = 0.0,
+               loss: str = "squared") -> torch.Tensor:
+    """Weighted mean over real steps of the squared (or absolute) error of the mean action,
+    summed over dimensions (weights: CloneConfig.decision_weight)."""
+    if loss not in LOSSES:
+        raise ValueError(f"unknown cloning loss '{loss}' (known: {', '.join(LOSSES)})")
     obs, starts, steps, target, mask = _batch(eps)
     mean = model(obs, starts, steps).mean
-    err = ((mean - target) ** 2).sum(-1)
+    diff = mean - target
+    err = (diff ** 2 if loss == "squared" else diff.abs()).sum(-1)
     w = mask.to(err.dtype)
     if decision_weight > 0.0:
         velocity = obs[..., LIDAR_BINS:LIDAR_BINS + 3]  # body-frame velocity / action limits
@@ -141,7 +153,7 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
                 for part in _batches(train, cfg.episodes_per_batch, rng):
                     if done == total_steps:
                         break
-                    loss = clone_loss(model, part, cfg.decision_weight)
+                    loss = clone_loss(model, part, cfg.decision_weight, cfg.loss)
                     opt.zero_grad()
                     loss.backward()
                     torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
@@ -190,6 +202,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--holdout", type=int, default=CloneConfig.holdout_every, help="hold out every k-th episode (0: none)")
     p.add_argument("--decision-weight", type=float, default=CloneConfig.decision_weight,
                    help="extra weight of steps whose label departs from the observed motion")
+    p.add_argument("--loss", choices=LOSSES, default=CloneConfig.loss,
+                   help="error of the mean action that training minimises (the held-out loss is always squared)")
     p.add_argument("--log-std", type=float, default=CloneConfig.log_std, help="action log-std of the written file")
     p.add_argument("--seed", type=int, default=CloneConfig.seed)
     p.add_argument("--threads", type=int, default=2)
@@ -210,7 +224,8 @@ def main(argv: Optional[List[str]] = None) -> int:
               f" of the steps; {c.variant} model", file=sys.stderr)
         res = clone(model, eps, CloneConfig(epochs=args.epochs, steps=args.steps, lr=args.lr, episodes_per_batch=args.batch,
                                             holdout_every=args.holdout, log_std=args.log_std,
-                                            decision_weight=args.decision_weight, seed=args.seed), args.log)
+                                            decision_weight=args.decision_weight, loss=args.loss, seed=args.seed),
+                    args.log)
         sha = write_weight_file(args.out, model, policy_version=args.policy_version, training_step=steps)
     except (DemoFileError, WeightFileError, ValueError, OSError) as err:
         print(f"imitation: {err}", file=sys.stderr)

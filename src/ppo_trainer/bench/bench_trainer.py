@@ -100,6 +100,38 @@ def bench_update(variant: str, repeats: int) -> Dict[Tuple[str, int], float]:
     return out
 
 
+def bench_clone(variant: str, repeats: int, steps_per_repeat: int = 8) -> Dict[int, float]:
+    """Gradient steps/s of behaviour cloning (imitation.clone_loss, backward, Adam) on batches of
+    4 episodes of 320 steps (DAgger's mean episode) per compute-thread count, round robin."""
+    import numpy as np
+    from ppo_trainer.demos import Episode
+    from ppo_trainer.imitation import clone_loss
+    rng = np.random.default_rng(0)
+    eps = [Episode(source="bench", layout=0, movers=0, obs=rng.uniform(0, 1, (320, OBS_DIM)).astype(np.float32),
+                   expert_u=rng.uniform(-1, 1, (320, 4)).astype(np.float32), expert_share=1.0, goal=False, ended=True)
+           for _ in range(4)]
+    torch.manual_seed(0)
+    model = PolicyNet(PolicyConfig(variant=variant))
+    opt = torch.optim.Adam(model.parameters(), lr=1e-5)
+    times: Dict[int, List[float]] = {n: [] for n in THREADS}
+    for _ in range(repeats):
+        for n in THREADS:
+            with compute_threads(n):
+                t = time.perf_counter()
+                for _ in range(steps_per_repeat):
+                    loss = clone_loss(model, eps, 10.0)
+                    opt.zero_grad()
+                    loss.backward()
+                    opt.step()
+                times[n].append((time.perf_counter() - t) / steps_per_repeat)
+    out = {n: 1.0 / statistics.median(times[n]) for n in THREADS}
+    for n in THREADS:
+        print(f"clone {variant} [{n} thread{'s' if n > 1 else ''}]: batches of 4 x 320 steps, median "
+              f"{1e3 / out[n]:.0f} ms per gradient step over {repeats} x {steps_per_repeat} -> {out[n]:.2f} steps/s",
+              flush=True)
+    return out
+
+
 def bench_cycle(variant: str, repeats: int) -> Dict[str, float]:
     """Medians of a real Trainer.update(): its phases as updates.csv has them (batch, log-prob
     check, epochs, export + announce, then the checkpoint while producers collect again) and
@@ -276,6 +308,10 @@ def main() -> int:
     big = rates["packed, 16 x 128 minibatches", threads]
     bench("trainer.update.minibatch_2048_samples_per_s", big, "steps/s")
     bench("trainer.update.minibatch_2048_speedup", big / rates[paper, threads], "ratio")
+    clone_rates = bench_clone(args.variant, args.repeats)
+    for n in THREADS:
+        bench(f"imitation.clone.steps_per_s_{n}_thread{'s' if n > 1 else ''}", clone_rates[n], "steps/s")
+    bench("imitation.clone.speedup_2_threads", clone_rates[2] / clone_rates[1], "ratio")
     cycle = bench_cycle(args.variant, args.repeats)
     bench("trainer.update.cycle_s", cycle["cycle_s"], "s")
     for k in CYCLE_PHASES + ("checkpoint_s",) + EPOCH_PARTS:

@@ -165,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="environment steps in all, the start file's training steps included (0: no limit)")
     p.add_argument("--workers", type=int, default=2, help="parallel rollout workers")
     p.add_argument("--envs", type=int, default=8, help="environments per worker")
-    p.add_argument("--threads", type=int, default=2, help="torch threads while cloning")
+    # One thread: a clone's batches (4 episodes) are too small for two; 2 measured 2.1x slower.
+    p.add_argument("--threads", type=int, default=1, help="torch and OpenBLAS threads while cloning")
     p.add_argument("--worker-arg", action="append", default=[], help="extra rollout_worker flag (repeatable)")
     return p
 

@@ -206,7 +206,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                    help="error of the mean action that training minimises (the held-out loss is always squared)")
     p.add_argument("--log-std", type=float, default=CloneConfig.log_std, help="action log-std of the written file")
     p.add_argument("--seed", type=int, default=CloneConfig.seed)
-    p.add_argument("--threads", type=int, default=2)
+    # One thread: batches of a few episodes are too small for two (2 measured 2.1x slower).
+    p.add_argument("--threads", type=int, default=1, help="torch and OpenBLAS threads")
     p.add_argument("--log", help="per-epoch CSV (appended)")
     p.add_argument("--policy-version", type=int, default=0)
     args = p.parse_args(argv)

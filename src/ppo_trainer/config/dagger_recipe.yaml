@@ -10,4 +10,5 @@ epochs: [3, 3, 3, 3, 2]   # cloning epochs per iteration over all labels so far 
 batch: 4                  # episodes per gradient step
 lr: 0.0003
 decision-weight: 10       # a step weighs 1 + 10 |label - velocity|^2: the oracle's choices, not its steady motion (probe BW)
+loss: absolute            # the median of split labels, not their mean (probe L1: +8 to +15 points with movers, two seeds)
 step-budget: 3000000      # environment steps in all, the PPO file's included

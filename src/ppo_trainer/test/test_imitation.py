@@ -181,7 +181,7 @@ def test_the_recipe_config_sets_the_options_and_flags_win(tmp_path):
     p.set_defaults(**dagger.read_config(str(recipe), p))
     args = p.parse_args(["--run", "r", "--epochs", "1"])
     assert args.shares == "1,0.5,0" and args.decision_weight == 10 and args.step_budget == 3_000_000
-    assert args.epochs == "1" and args.episodes == 384
+    assert args.epochs == "1" and args.episodes == 384 and args.loss == "absolute"
     bad = tmp_path / "bad.yaml"
     bad.write_text("decision-wieght: 10\n")
     assert dagger.main(["--run", str(tmp_path / "r"), "--config", str(bad)]) == 2

@@ -4,10 +4,10 @@ training layouts and of the dynamic layouts; they must carry the vehicle down th
 the goal's neighbourhood and into the goal sphere, and past the movers in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in every static episode of its reported evaluation (96 of 96, seed 17), 92 % on unseen static
-layouts and 53 % with movers. On this test's static episodes (seed 7, 36 episodes) it reaches
-the goal in 36 (seed 3: 36) and episodes end at a mean x of 28.3 m (sd 0.07); on the dynamic
-ones it reaches the goal in 21 of 36 (seed 3: 19; the previous shipped file 15 and 15); an
+in every static episode of its reported evaluation (96 of 96, seed 17), 94 % on unseen static
+layouts and 61 % with movers. On this test's static episodes (seed 7, 36 episodes) it reaches
+the goal in 36 (seed 3: 36) and episodes end at a mean x of 28.3 m (sd 0.04); on the dynamic
+ones it reaches the goal in 18 of 36 (seed 3: 21; the previous shipped file 21 and 19); an
 untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one machine repeats
 the numbers; the thresholds (33 goals, 33 near, 27.5 m; 15 goals with movers) leave room for
 another CPU's rounding (a few episodes ending otherwise), while a change that breaks flying

@@ -5,8 +5,7 @@ the data set, and the student is cloned again on all of it (ppo_trainer.imitatio
 
     python -m ppo_trainer.dagger --run runs/dagger [--config dagger.yaml] [--init start.uavw | --variant dual]
         [--iterations 5] [--shares 1,0.5,0.25,0] [--epochs 3,2 | --clone-steps N] [--episodes 96]
-        [--layouts 0-11,200-399]
-        [--step-budget 3000000]
+        [--layouts 0-11,200-399] [--loss squared|absolute] [--step-budget 3000000]
 
 One row per iteration in RUN/dagger.csv (the share, the flown episodes' success and collisions,
 data size, losses); the student after iteration k is RUN/policy_k.uavw, the last one also

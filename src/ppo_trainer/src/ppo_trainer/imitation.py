@@ -127,6 +127,8 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
     train, held = split(eps, cfg.holdout_every)
     if not train:
         raise ValueError("no training episodes")
+    if cfg.steps < 0 or cfg.epochs < 1:
+        raise ValueError(f"cloning needs epochs >= 1 and steps >= 0 (got {cfg.epochs} and {cfg.steps})")
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
     writer = None
     log_file = None

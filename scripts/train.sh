@@ -18,6 +18,12 @@
 #   UAVNAV_LCM_URL  LCM URL of the trainer and the workers (scripts/env.sh's default)
 #   ROLLOUT_WORKER  the worker binary (catkin_ws/devel/lib/rollout_worker/rollout_worker)
 set -euo pipefail
+# A shell started in the background of another script begins with SIGINT ignored, and bash cannot
+# trap a signal ignored on entry: start again with SIGINT at its default, so Ctrl-C and kill -INT
+# stop the run however it was launched.
+if [ -n "$(trap -p INT)" ] && [ -z "${UAVNAV_TRAIN_SIGINT_RESET:-}" ]; then
+  UAVNAV_TRAIN_SIGINT_RESET=1 exec env --default-signal=INT bash "$0" "$@"
+fi
 source "$(dirname "$0")/env.sh"
 cd "${ROOT}"
 

@@ -98,15 +98,23 @@ def test_trainer_and_worker_started_by_hand_stop_cleanly(tmp_path: Path, sig: si
                 p.wait()
 
 
-@pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
-def test_train_sh_passes_the_signal_on_and_everything_stops_cleanly(tmp_path: Path, sig: signal.Signals) -> None:
-    prefix = f"RWTRAINSH{os.getpid()}_{sig.name}_"
+# (signal, SIGINT ignored when train.sh starts): a script's background job starts that way.
+TRAIN_SH_CASES = [(signal.SIGINT, False), (signal.SIGTERM, False), (signal.SIGINT, True)]
+
+
+@pytest.mark.parametrize("sig, sigint_ignored", TRAIN_SH_CASES,
+                         ids=lambda c: c.name if isinstance(c, signal.Signals) else ("ignored" if c else "default"))
+def test_train_sh_passes_the_signal_on_and_everything_stops_cleanly(tmp_path: Path, sig: signal.Signals,
+                                                                    sigint_ignored: bool) -> None:
+    prefix = f"RWTRAINSH{os.getpid()}_{sig.name}_{int(sigint_ignored)}_"
+    disposition = signal.SIG_IGN if sigint_ignored else signal.SIG_DFL
     run_dir = tmp_path / "run"
     env = dict(os.environ, VARIANT="mlp", STEPS=str(10**9), WORKERS="2", ENVS="2", RUN_DIR=str(run_dir),
                TRAINER_CONFIG=str(trainer_yaml(tmp_path)), PREFIX=prefix, UAVNAV_LCM_URL=URL,
                ROLLOUT_WORKER=str(find_worker()))
     script = subprocess.Popen(["bash", str(ROOT / "scripts" / "train.sh")], cwd=ROOT, env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, disposition))
     try:
         wait_for_updates(run_dir, [script])
         script.send_signal(sig)

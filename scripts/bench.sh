@@ -69,6 +69,7 @@ if ! RUN_DIR="${REAL_DIR}" VARIANT=dual STEPS=$((REAL_UPDATES * 2048)) WORKERS=2
 fi
 "${PYTHON}" "${BENCH_TRAINER}" --real-run "${REAL_DIR}" 2>&1 | tee -a "${LOG}"
 "${PYTHON}" "${ROOT}/src/rollout_worker/bench/project_recipe.py" "${LOG}"
-# The shipped run's own log: wall clock to 90 % training success on the static layouts (its PPO
-# phase, results/recipe_s2/ppo; the DAgger phase after it flies fixed episodes, not training ones).
-"${PYTHON}" "${ROOT}/src/ppo_trainer/bench/time_to_success.py" "${ROOT}/results/recipe_s2/ppo/episodes.csv"
+# The shipped run's own logs: wall clock to 90 % training success on the static layouts (its PPO
+# phase ends below that, so the DAgger student's own flights on the training layouts count).
+"${PYTHON}" "${ROOT}/src/ppo_trainer/bench/time_to_success.py" "${ROOT}/results/recipe1200k_s2/ppo/episodes.csv" \
+  --dagger "${ROOT}/results/recipe1200k_s2/dagger/dagger.csv"

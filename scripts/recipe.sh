@@ -6,7 +6,7 @@
 #
 # Environment (all optional):
 #   SEED       PPO and DAgger seed (2)          RUN_DIR  output directory (runs/recipe_s<SEED>)
-#   PPO_STEPS  steps of the PPO phase (1900000) STEPS    budget in all, PPO steps included (3000000)
+#   PPO_STEPS  steps of the PPO phase (1200000) STEPS    budget in all, PPO steps included (3000000)
 # The result is RUN_DIR/dagger/policy_final.uavw; fly it with
 #   make eval WEIGHTS=RUN_DIR/dagger/policy_final.uavw SET=all EPISODES=96 SEED=<one you did not tune on>
 set -euo pipefail
@@ -15,7 +15,7 @@ cd "${ROOT}"
 
 SEED="${SEED:-2}"
 RUN_DIR="${RUN_DIR:-runs/recipe_s${SEED}}"
-PPO_STEPS="${PPO_STEPS:-1900000}"
+PPO_STEPS="${PPO_STEPS:-1200000}"
 STEPS="${STEPS:-3000000}"
 if [ "${PPO_STEPS}" -ge "${STEPS}" ]; then
   echo "recipe: PPO_STEPS (${PPO_STEPS}) leaves nothing of STEPS (${STEPS}) for DAgger" >&2

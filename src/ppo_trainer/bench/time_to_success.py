@@ -61,8 +61,13 @@ def main() -> int:
     args = ap.parse_args()
     minutes, episodes = minutes_to(args.episodes_csv, args.target, args.window)
     pct = round(100 * args.target)
-    if math.isnan(minutes) and args.dagger:
+    if not math.isnan(minutes):
+        print(f"time_to_success: {pct} % over the last {args.window} episodes after {minutes:.1f} min "
+              f"({episodes} episodes) in {args.episodes_csv}")
+    else:
         print(f"time_to_success: {args.episodes_csv} never reached {pct} % over {args.window} episodes")
+        if not args.dagger:
+            return 0
         into_dagger, iteration = dagger_minutes_to(args.dagger, args.target)
         if math.isnan(into_dagger):
             print(f"time_to_success: {args.dagger} never reached {pct} % on the static layouts either")
@@ -70,12 +75,6 @@ def main() -> int:
         minutes = ppo_minutes(args.episodes_csv) + into_dagger
         print(f"time_to_success: {pct} % of the DAgger student's own static flights in iteration {iteration}, "
               f"{minutes:.1f} min after the start ({args.dagger})")
-    elif math.isnan(minutes):
-        print(f"time_to_success: {args.episodes_csv} never reached {pct} % over {args.window} episodes")
-        return 0
-    else:
-        print(f"time_to_success: {pct} % over the last {args.window} episodes after {minutes:.1f} min "
-              f"({episodes} episodes) in {args.episodes_csv}")
     print("BENCH " + json.dumps({"name": f"train.time_to_{pct}pct_minutes", "value": round(minutes, 1), "unit": "min"}))
     return 0
 

@@ -19,6 +19,7 @@ from typing import Dict, List, Optional
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Log
 from uav_nav_msgs.msg import TrainerStats
 
 NS = "/uav0"
@@ -44,12 +45,20 @@ class TrainLoopTest(unittest.TestCase):
         self.stats: List[TrainerStats] = []
         self.diag: Optional[Dict[str, str]] = None
         self.versions_seen: List[int] = []
+        self.node_warnings: List[str] = []
         rospy.Subscriber("/ppo_trainer/stats", TrainerStats, self.on_stats, queue_size=100)
+        rospy.Subscriber("/rosout_agg", Log, self.on_log, queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag, queue_size=10)
 
     def on_stats(self, msg: TrainerStats) -> None:
         with self.lock:
             self.stats.append(msg)
+
+    def on_log(self, msg: Log) -> None:
+        # The launch logs to files that a failed CI run loses; a failed counter check quotes these.
+        if msg.level >= Log.WARN and "policy" in msg.name:
+            with self.lock:
+                self.node_warnings.append(f"{msg.header.stamp.to_sec():.3f} {msg.name}: {msg.msg}")
 
     def on_diag(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -125,7 +134,10 @@ class TrainLoopTest(unittest.TestCase):
         self.assertGreaterEqual(self.diag_value("stream_steps"), UPDATES * steps_per_update)
         for key in ("stream_breaks", "chunk_publish_failures", "announced_loads_refused", "memory_gaps",
                     "unsynced_scans", "nonfinite_outputs", "announces_bad_tag"):
-            self.assertEqual(self.diag_value(key), 0, f"policy_node {key} = {self.diag_value(key)}")
+            with self.lock:
+                warnings = "\n".join(self.node_warnings[-20:]) or "(none)"
+            self.assertEqual(self.diag_value(key), 0,
+                             f"policy_node {key} = {self.diag_value(key)}; its warnings:\n{warnings}")
         # The file the node flies is on disk (the trainer prunes all but its newest few, and it may
         # have gone on past UPDATES while the check ran).
         flying = self.diag_value("policy_version")

@@ -15,5 +15,8 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>  <!-- test/check_*.py read /diagnostics -->
+  <test_depend>rosgraph_msgs</test_depend>  <!-- check_train_loop.py quotes the node's warnings -->
   <test_depend>uav_nav_lcm</test_depend>  <!-- lcm_interop_probe of test_lcm_interop.py -->
 </package>

@@ -32,9 +32,9 @@ train: build
 
 # The whole recipe (scripts/recipe.sh, docs/training.md "The recipe"): PPO on the static layouts,
 # then DAgger from the privileged oracle, 3M environment steps in all.
-#   make recipe [SEED=2] [RUN_DIR=runs/recipe_s2]
+#   make recipe [VARIANT=dual] [SEED=2] [RUN_DIR=runs/recipe_s2] [PPO_STEPS=1200000]
 recipe: build
-	SEED="$(or $(SEED),2)" RUN_DIR="$(RUN_DIR)" bash scripts/recipe.sh
+	VARIANT=$(VARIANT) SEED="$(or $(SEED),2)" RUN_DIR="$(RUN_DIR)" PPO_STEPS="$(PPO_STEPS)" bash scripts/recipe.sh
 
 # Imitation (docs/imitation.md): DAgger from the privileged oracle into RUN_DIR (default
 # runs/dagger), the student VARIANT or INIT_WEIGHTS; DAGGER_ARGS passes further flags, e.g.

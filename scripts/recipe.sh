@@ -5,6 +5,7 @@
 # until the budget of environment steps is spent. A second call resumes where the first stopped.
 #
 # Environment (all optional):
+#   VARIANT    model: dual, mlp, lstm, transformer (dual; the others are Table 2's rows)
 #   SEED       PPO and DAgger seed (2)          RUN_DIR  output directory (runs/recipe_s<SEED>)
 #   PPO_STEPS  steps of the PPO phase (1200000) STEPS    budget in all, PPO steps included (3000000)
 # The result is RUN_DIR/dagger/policy_final.uavw; fly it with
@@ -13,6 +14,7 @@ set -euo pipefail
 source "$(dirname "$0")/env.sh"
 cd "${ROOT}"
 
+VARIANT="${VARIANT:-dual}"
 SEED="${SEED:-2}"
 RUN_DIR="${RUN_DIR:-runs/recipe_s${SEED}}"
 PPO_STEPS="${PPO_STEPS:-1200000}"
@@ -22,8 +24,8 @@ if [ "${PPO_STEPS}" -ge "${STEPS}" ]; then
   exit 2
 fi
 
-echo "recipe: phase 1, PPO for ${PPO_STEPS} steps into ${RUN_DIR}/ppo"
-VARIANT=dual SEED="${SEED}" STEPS="${PPO_STEPS}" RUN_DIR="${RUN_DIR}/ppo" \
+echo "recipe: phase 1, PPO of the ${VARIANT} model for ${PPO_STEPS} steps into ${RUN_DIR}/ppo"
+VARIANT="${VARIANT}" SEED="${SEED}" STEPS="${PPO_STEPS}" RUN_DIR="${RUN_DIR}/ppo" \
   LAYOUTS="0-5,$(seq -s, 200 2 398)" TRAINER_CONFIG=src/ppo_trainer/config/trainer_generated.yaml \
   bash scripts/train.sh
 

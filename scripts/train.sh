@@ -41,6 +41,10 @@ PREFIX="${PREFIX:-UAVNAV_$$_}"
 KEY="${ROOT}/config/lcm_hmac.key"
 WORKER_BIN="${ROLLOUT_WORKER:-${ROOT}/catkin_ws/devel/lib/rollout_worker/rollout_worker}"
 
+case "${VARIANT}" in
+  mlp | lstm | transformer | dual) ;;
+  *) echo "train: VARIANT must be mlp, lstm, transformer or dual, not '${VARIANT}'" >&2; exit 2 ;;
+esac
 if [ ! -x "${WORKER_BIN}" ]; then
   echo "train: ${WORKER_BIN} missing: run make build" >&2
   exit 1

@@ -1,6 +1,6 @@
 """Trainer rules without sockets: when an update starts, quota grants and top-ups (answering a
 producer's status, or after a stall), the reward scale frozen during an update, refusing to
-overwrite a run."""
+overwrite a run, and a bad config refused by main with one line."""
 
 import os
 
@@ -11,6 +11,7 @@ import pytest
 from chunk_factory import make_chunk
 from ppo_trainer import lcm_codec as codec
 from ppo_trainer.trainer import Trainer, TrainerConfig
+from ppo_trainer.trainer import main as trainer_main
 from ppo_trainer.weights import read_weight_file
 
 
@@ -270,3 +271,16 @@ def test_shipped_configs_load_and_each_fine_tune_reads_its_phase_one_encoding():
     assert configs["trainer_movers"].obs_version == configs["trainer"].obs_version == 3
     assert configs["trainer_generated"].obs_version == 4
     assert configs["trainer_generated"].steps_per_update == 8192
+
+
+def test_main_refuses_a_bad_config_with_one_line_and_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("variant: mlp\nfusion: gate\n")  # fusion is the dual's only
+    run = tmp_path / "run"
+    assert trainer_main(["--config", str(bad), "--out", str(run), "--no-resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ppo_trainer: ") and "fusion" in err[0]
+    assert not run.exists()
+    with pytest.raises(SystemExit) as exit_info:  # argparse: the variant is one of four
+        trainer_main(["--variant", "lstn", "--out", str(run)])
+    assert exit_info.value.code == 2

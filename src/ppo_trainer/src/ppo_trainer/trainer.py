@@ -29,6 +29,7 @@ import math
 import os
 import re
 import signal
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple, Union
@@ -42,7 +43,7 @@ from ppo_trainer.config_file import load_config_file
 from ppo_trainer.curriculum import Curriculum, CurriculumConfig
 from ppo_trainer.intake import ChunkIntake, IntakeCounters, LcmIntake
 from ppo_trainer.lcm_codec import Announce, Chunk, Status
-from ppo_trainer.model import PolicyConfig, PolicyNet, scale_state_inputs
+from ppo_trainer.model import VARIANTS, PolicyConfig, PolicyNet, scale_state_inputs
 from ppo_trainer.observation import OBS_VERSION
 from ppo_trainer.ppo import PPOConfig, PPOUpdater, UpdateStats, build_batch, context_length
 from ppo_trainer.reward_scale import RewardScaler, RunningMeanStd
@@ -609,7 +610,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--config", default=None, help="trainer YAML (src/ppo_trainer/config/trainer.yaml)")
     p.add_argument("--out", default=None, help="output directory (weights/, logs/, checkpoint.pt)")
-    p.add_argument("--variant", default=None)
+    p.add_argument("--variant", choices=VARIANTS, default=None)
     p.add_argument("--fusion", default=None)
     p.add_argument("--steps", type=int, default=None, help="total training steps")
     p.add_argument("--lcm-url", default=None,
@@ -621,17 +622,21 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--max-updates", type=int, default=None)
     p.add_argument("--no-resume", action="store_true")
     args = p.parse_args(argv)
-    cfg = TrainerConfig.from_yaml(args.config) if args.config else TrainerConfig()
-    if os.environ.get("UAVNAV_LCM_URL") and args.config is None:
-        cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
-    for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
-                        ("total_steps", args.steps), ("lcm_url", args.lcm_url), ("channel_prefix", args.prefix),
-                        ("key_file", args.key_file), ("seed", args.seed), ("init_weights", args.init_weights)):
-        if value is not None:
-            setattr(cfg, name, value)
-    if args.no_resume:
-        cfg.resume = False
-    trainer = Trainer(cfg)
+    try:
+        cfg = TrainerConfig.from_yaml(args.config) if args.config else TrainerConfig()
+        if os.environ.get("UAVNAV_LCM_URL") and args.config is None:
+            cfg.lcm_url = os.environ["UAVNAV_LCM_URL"]
+        for name, value in (("out_dir", args.out), ("variant", args.variant), ("fusion", args.fusion),
+                            ("total_steps", args.steps), ("lcm_url", args.lcm_url), ("channel_prefix", args.prefix),
+                            ("key_file", args.key_file), ("seed", args.seed), ("init_weights", args.init_weights)):
+            if value is not None:
+                setattr(cfg, name, value)
+        if args.no_resume:
+            cfg.resume = False
+        trainer = Trainer(cfg)
+    except (OSError, ValueError) as err:  # a bad config, init file or checkpoint: nothing is overwritten
+        print(f"ppo_trainer: {err}", file=sys.stderr)
+        return 2
     print(f"[ppo_trainer] variant {cfg.variant} fusion {trainer.model.config.fusion}; weights -> "
           f"{os.path.abspath(trainer.weights_dir)}, checkpoint -> {os.path.abspath(trainer.checkpoint_path)}, "
           f"logs -> {os.path.abspath(trainer.log_dir)}; LCM {cfg.lcm_url} channels "

@@ -5,7 +5,8 @@
 //
 //   oracle_pilot --layouts 6-11 --episodes 48 --seed 2 [--config rollout_worker.yaml]
 //       [--oracle.<field>=value ...] [--sim.<name>=value ...]
-// --oracle.<field> sets a field of uav_sim::OracleParams (e.g. --oracle.n_vx=9); --help lists them.
+// --oracle.<field> sets a field of uav_sim::OracleParams (e.g. --oracle.n_vx=9), as it does for the
+// worker's expert (params.hpp); --help lists them.
 // --explore=F flies random actions (uniform within the limits, held kExploreBurst steps) on about
 // a fraction F of the steps instead of the oracle's, seeded per episode: how well it recovers
 // from states another pilot (a student) leads it into.
@@ -15,8 +16,6 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <functional>
-#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -53,53 +52,9 @@ struct EpisodeResult {
 
 constexpr double kBigDu = 0.5;
 
-// OracleParams' scalar fields by flag name.
-std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::string&)>> oracleFields() {
-  std::map<std::string, std::function<void(uav_sim::OracleParams&, const std::string&)>> f;
-#define ORACLE_DOUBLE(name) f["oracle." #name] = [](uav_sim::OracleParams& p, const std::string& v) { p.name = std::stod(v); }
-#define ORACLE_INT(name) f["oracle." #name] = [](uav_sim::OracleParams& p, const std::string& v) { p.name = std::stoi(v); }
-  ORACLE_DOUBLE(horizon_s);
-  ORACLE_INT(n_vx);
-  ORACLE_INT(n_vy);
-  ORACLE_INT(n2_vx);
-  ORACLE_INT(n2_vy);
-  ORACLE_DOUBLE(static_hard_m);
-  ORACLE_DOUBLE(static_soft_m);
-  ORACLE_DOUBLE(mover_hard_m);
-  ORACLE_DOUBLE(mover_soft_m);
-  ORACLE_DOUBLE(path_margin_m);
-  ORACLE_DOUBLE(grid_cell_m);
-  ORACLE_DOUBLE(goal_distance_cost);
-  ORACLE_DOUBLE(contact_cost);
-  ORACLE_DOUBLE(static_soft_cost);
-  ORACLE_DOUBLE(mover_soft_cost);
-  ORACLE_DOUBLE(lane_lookahead_s);
-  ORACLE_DOUBLE(lane_cost);
-  ORACLE_DOUBLE(lane_margin_m);
-  ORACLE_DOUBLE(goal_bonus);
-  ORACLE_DOUBLE(time_cost);
-  ORACLE_DOUBLE(goal_radius_margin_m);
-  ORACLE_DOUBLE(z_gain);
-  ORACLE_DOUBLE(yaw_gain);
-  ORACLE_DOUBLE(switch_cost);
-  ORACLE_DOUBLE(switch_margin);
-  ORACLE_INT(fit_steps);
-#undef ORACLE_DOUBLE
-#undef ORACLE_INT
-  for (size_t i = 0; i < 3; ++i) {
-    f["oracle.split_s." + std::to_string(i)] = [i](uav_sim::OracleParams& p, const std::string& v) { p.split_s[i] = std::stod(v); };
-  }
-  for (size_t i = 0; i < 4; ++i) {
-    f["oracle.path_speed_fraction." + std::to_string(i)] = [i](uav_sim::OracleParams& p, const std::string& v) {
-      p.path_speed_fraction[i] = std::stod(v);
-    };
-  }
-  return f;
-}
-
 double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0); }
 
-// Takes an oracle flag out of the flat map (the rest goes to the worker's parameter table).
+// Takes one of this tool's own flags out of the flat map (the rest goes to the worker's table).
 bool take(rollout_worker::FlatParams& flat, const std::string& name, std::string& value) {
   const auto it = flat.find(name);
   if (it == flat.end()) return false;
@@ -128,17 +83,15 @@ double moverGap(const uav_sim::Simulator& sim, const Eigen::Vector3d& p) {
 
 int main(int argc, char** argv) {
   rollout_worker::WorkerParams p;
-  uav_sim::OracleParams op;
   double explore = 0.0;
   try {
     rollout_worker::FlatParams flags = rollout_worker::parseFlags(argc - 1, argv + 1);
     std::string v;
-    const auto fields = oracleFields();
     if (take(flags, "help", v)) {
       std::printf("usage: oracle_pilot [--config FILE.yaml] --layouts 6-11 --episodes 48 --seed 2\n"
                   "  [--explore F] [--oracle.<field>=value ...] [--sim.<name>=value ...] (rollout_worker's names)\n"
                   "oracle fields (uav_sim/oracle_pilot.hpp):\n");
-      for (const auto& [name, setter] : fields) std::printf("  --%s\n", name.c_str());
+      for (const std::string& name : rollout_worker::paramNames("oracle.")) std::printf("  --%s\n", name.c_str());
       return 0;
     }
     std::string config = ORACLE_DEFAULT_CONFIG;
@@ -146,9 +99,6 @@ int main(int argc, char** argv) {
     if (!config.empty()) rollout_worker::applyParams(rollout_worker::readYamlFile(config), p);
     if (take(flags, "explore", v)) explore = std::stod(v);
     if (!(explore >= 0.0 && explore <= 1.0)) throw std::invalid_argument("--explore must be in [0, 1]");
-    for (const auto& [name, setter] : fields) {
-      if (take(flags, name, v)) setter(op, v);
-    }
     rollout_worker::applyParams(flags, p);
     if (p.episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
     std::printf("oracle_pilot: config %s, layouts %zu, episodes %lld, seeds %llu*1e6 + j, explore %.2f\n",
@@ -164,7 +114,7 @@ int main(int argc, char** argv) {
                                      c.action_yaw_rate_max_radps};
   using Clock = std::chrono::steady_clock;
   const auto t_fit = Clock::now();
-  uav_sim::OraclePilot pilot(p.sim, limits, op);
+  uav_sim::OraclePilot pilot(p.sim, limits, p.oracle);
   std::printf("response model fitted in %.2f s; %d plans per step\n",
               std::chrono::duration<double>(Clock::now() - t_fit).count(), pilot.planCount());
 

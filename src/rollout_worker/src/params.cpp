@@ -2,6 +2,7 @@
 
 #include <yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -136,6 +137,58 @@ std::map<std::string, Setter> setters() {
     p.drop_fraction = f;
   };
 
+  // The expert's uav_sim::OracleParams, "oracle.<field>" (docs/oracle_pilot.md has their meaning).
+  auto odbl = [&](const std::string& n, double uav_sim::OracleParams::*m) {
+    s["oracle." + n] = [m](WorkerParams& p, const std::string& k, const std::string& v) { p.oracle.*m = toDouble(k, v); };
+  };
+  auto oint = [&](const std::string& n, int uav_sim::OracleParams::*m) {
+    s["oracle." + n] = [m](WorkerParams& p, const std::string& k, const std::string& v) {
+      const int64_t x = toInt(k, v);
+      if (x < 1 || x > 1000000) bad(k, v, "must be 1..1000000");
+      p.oracle.*m = static_cast<int>(x);
+    };
+  };
+  using O = uav_sim::OracleParams;
+  odbl("horizon_s", &O::horizon_s);
+  oint("n_vx", &O::n_vx);
+  oint("n_vy", &O::n_vy);
+  oint("n2_vx", &O::n2_vx);
+  oint("n2_vy", &O::n2_vy);
+  odbl("static_hard_m", &O::static_hard_m);
+  odbl("static_soft_m", &O::static_soft_m);
+  odbl("mover_hard_m", &O::mover_hard_m);
+  odbl("mover_soft_m", &O::mover_soft_m);
+  odbl("path_margin_m", &O::path_margin_m);
+  odbl("grid_cell_m", &O::grid_cell_m);
+  odbl("goal_distance_cost", &O::goal_distance_cost);
+  odbl("contact_cost", &O::contact_cost);
+  odbl("static_soft_cost", &O::static_soft_cost);
+  odbl("mover_soft_cost", &O::mover_soft_cost);
+  odbl("lane_lookahead_s", &O::lane_lookahead_s);
+  odbl("lane_cost", &O::lane_cost);
+  odbl("lane_margin_m", &O::lane_margin_m);
+  odbl("goal_bonus", &O::goal_bonus);
+  odbl("time_cost", &O::time_cost);
+  odbl("goal_radius_margin_m", &O::goal_radius_margin_m);
+  odbl("z_gain", &O::z_gain);
+  odbl("yaw_gain", &O::yaw_gain);
+  odbl("switch_cost", &O::switch_cost);
+  odbl("switch_margin", &O::switch_margin);
+  oint("fit_steps", &O::fit_steps);
+  // The two arrays take a comma-separated list of their length (a YAML sequence flattens to one).
+  auto oarr = [&](const std::string& n, auto O::*m) {
+    s["oracle." + n] = [m](WorkerParams& p, const std::string& k, const std::string& v) {
+      auto& field = p.oracle.*m;
+      std::vector<double> xs;
+      std::stringstream ss(v);
+      for (std::string part; std::getline(ss, part, ',');) xs.push_back(toDouble(k, part));
+      if (xs.size() != field.size()) bad(k, v, "needs " + std::to_string(field.size()) + " comma-separated numbers");
+      std::copy(xs.begin(), xs.end(), field.begin());
+    };
+  };
+  oarr("split_s", &O::split_s);
+  oarr("path_speed_fraction", &O::path_speed_fraction);
+
   // Every numeric SimConfig field (uav_sim/config_fields.hpp), "vehicle/mass_kg" -> "sim.vehicle.mass_kg".
   // A setter finds its field by name in the target config; parameters are set once, at start-up.
   uav_sim::SimConfig names;
@@ -261,6 +314,14 @@ void applyParams(const FlatParams& flat, WorkerParams& params) {
     if (it == table.end()) throw std::invalid_argument("unknown parameter '" + name + "' (see --help)");
     it->second(params, name, value);
   }
+}
+
+std::vector<std::string> paramNames(const std::string& prefix) {
+  std::vector<std::string> out;
+  for (const auto& [name, setter] : setters()) {
+    if (name.compare(0, prefix.size(), prefix) == 0) out.push_back(name);
+  }
+  return out;
 }
 
 WorkerParams loadParams(int argc, const char* const* argv) {

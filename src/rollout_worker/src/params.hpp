@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "uav_sim/config.hpp"
+#include "uav_sim/oracle_pilot.hpp"
 
 namespace rollout_worker {
 
@@ -56,6 +57,8 @@ struct WorkerParams {
   // producer_id), to exercise the trainer's liveness under loss. 0 in any real run.
   double drop_fraction = 0.0;
   uav_sim::SimConfig sim;
+  // The expert's planner settings (`oracle.<field>`; oracle_pilot flies them too).
+  uav_sim::OracleParams oracle;
 };
 
 // name -> value as text; sequences become comma-separated lists.
@@ -71,6 +74,9 @@ FlatParams parseFlags(int argc, const char* const* argv);
 // Applies every entry to params; throws std::invalid_argument naming an unknown name or a
 // value that does not parse or is out of range.
 void applyParams(const FlatParams& flat, WorkerParams& params);
+
+// Every settable name that starts with prefix (e.g. "oracle."), sorted: for --help listings.
+std::vector<std::string> paramNames(const std::string& prefix);
 
 // Layout list syntax: "0-5", "0,2,4", "0-2,6" (ranges inclusive).
 std::vector<int> parseLayouts(const std::string& text);

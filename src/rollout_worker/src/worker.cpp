@@ -70,7 +70,7 @@ RolloutWorker::RolloutWorker(const WorkerParams& params, Sink sink, int64_t run_
   if (params_.expert == "oracle") {
     const std::array<double, 4> limits{k.action_vx_max_mps, k.action_vy_max_mps, k.action_vz_max_mps,
                                        k.action_yaw_rate_max_radps};
-    for (int i = 0; i < num_envs_; ++i) experts_.push_back(std::make_unique<uav_sim::OraclePilot>(params_.sim, limits));
+    for (int i = 0; i < num_envs_; ++i) experts_.push_back(std::make_unique<uav_sim::OraclePilot>(params_.sim, limits, params_.oracle));
     expert_u_.resize(n);
     expert_flew_.assign(n, 0);
   } else if (!params_.expert.empty()) {

@@ -49,6 +49,25 @@ TEST(Params, test_flags_override_the_yaml_file_and_nested_names_reach_the_sim_co
   EXPECT_EQ(p.layouts, (std::vector<int>{0, 1, 2, 6}));
 }
 
+TEST(Params, test_oracle_fields_reach_the_experts_planner_from_yaml_and_flags) {
+  const std::string path = writeTemp("oracle:\n  mover_hard_m: 0.3\n  split_s: [0.4, 0.8, 1.2]\n");
+  const char* argv[] = {"--config", path.c_str(), "--oracle.mover_soft_m=0.6", "--oracle.n_vx", "7"};
+  const WorkerParams p = loadParams(5, argv);
+  std::remove(path.c_str());
+  EXPECT_DOUBLE_EQ(p.oracle.mover_hard_m, 0.3);
+  EXPECT_DOUBLE_EQ(p.oracle.mover_soft_m, 0.6);
+  EXPECT_EQ(p.oracle.n_vx, 7);
+  EXPECT_DOUBLE_EQ(p.oracle.split_s[2], 1.2);
+  EXPECT_DOUBLE_EQ(p.oracle.lane_margin_m, uav_sim::OracleParams{}.lane_margin_m);  // untouched
+  const char* zero_grid[] = {"--oracle.n_vy=0"};
+  EXPECT_THROW(loadParams(1, zero_grid), std::invalid_argument);
+  const char* not_number[] = {"--oracle.mover_hard_m=0.3m"};
+  EXPECT_THROW(loadParams(1, not_number), std::invalid_argument);
+  const char* short_list[] = {"--oracle.path_speed_fraction=0.5,1"};
+  EXPECT_THROW(loadParams(1, short_list), std::invalid_argument);
+  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 28u);
+}
+
 TEST(Params, test_unknown_name_is_refused_by_name) {
   const char* argv[] = {"--sim.world.lenght_m=3"};
   try {

@@ -182,6 +182,13 @@ def test_the_recipe_config_sets_the_options_and_flags_win(tmp_path):
     args = p.parse_args(["--run", "r", "--epochs", "1"])
     assert args.shares == "1,0.5,0" and args.decision_weight == 10 and args.step_budget == 3_000_000
     assert args.epochs == "1" and args.episodes == 384 and args.loss == "absolute"
+    # Each worker flies its episodes through the layout list once (episode j on layouts[j % n]):
+    # 192 ids, none of the evaluation's unseen 100-199, two in three with movers (6-11, odd >= 200).
+    ids = [i for part in args.layouts.split(",")
+           for i in (range(int(part.split("-")[0]), int(part.split("-")[1]) + 1) if "-" in part else [int(part)])]
+    assert len(ids) == len(set(ids)) == args.episodes // args.workers == 192
+    assert not [i for i in ids if 100 <= i < 200]
+    assert sum(6 <= i <= 11 or (i >= 200 and i % 2 == 1) for i in ids) == 126
     bad = tmp_path / "bad.yaml"
     bad.write_text("decision-wieght: 10\n")
     assert dagger.main(["--run", str(tmp_path / "r"), "--config", str(bad)]) == 2

@@ -4,12 +4,12 @@ training layouts and of the dynamic layouts; they must carry the vehicle down th
 the goal's neighbourhood and into the goal sphere, and past the movers in some episodes.
 
 What the shipped policy does (its model card, dual_gate.md beside it): it reaches the 0.3 m goal
-in every static episode of its reported evaluation (96 of 96, seed 17), 94 % on unseen static
-layouts and 74 % with movers. On this test's static episodes (seed 7, 36 episodes) it reaches
-the goal in 36 (seed 3: 36) and episodes end at a mean x of 28.3 m (sd 0.06); on the dynamic
-ones it reaches the goal in 25 of 36 (seed 3: 30; the previous shipped file 18 and 21); an
+in every static episode of its reported evaluation (96 of 96, seed 17), 96 % on unseen static
+layouts and 84 % with movers. On this test's static episodes (seed 7, 36 episodes) it reaches
+the goal in 36 (seed 3: 36) and episodes end at a mean x of 28.3 m (sd 0.08); on the dynamic
+ones it reaches the goal in 28 of 36 (seed 3: 31; the previous shipped file 25 and 30); an
 untrained dual policy: 0, 0 and 0.15 m. The episodes are fixed, so a rerun on one machine repeats
-the numbers; the thresholds (33 goals, 33 near, 27.5 m; 20 goals with movers) leave room for
+the numbers; the thresholds (33 goals, 33 near, 27.5 m; 22 goals with movers) leave room for
 another CPU's rounding (a few episodes ending otherwise), while a change that breaks flying
 (observation, inference, weight loading, simulator, the movers) fails them.
 """
@@ -30,7 +30,7 @@ MIN_MEAN_END_X_M = 27.5
 NEAR_GOAL_M = 2.0
 MIN_NEAR_GOAL_EPISODES = 33
 MIN_GOALS = 33
-MIN_DYNAMIC_GOALS = 20
+MIN_DYNAMIC_GOALS = 22
 
 
 def _fly(set_name: str, tmp_path: Path):

@@ -31,6 +31,9 @@
     <arg name="enabled" value="true"/>
     <arg name="output" value="$(arg output)"/>
   </include>
+  <!-- the first planned episode may start before the policy's episode topic connects: without
+       its step 0 the policy would fly it on the previous episode's memory -->
+  <param name="$(arg ns)/policy/wait_for_episode" type="bool" value="true"/>
   <node pkg="ppo_trainer" type="ppo_eval_node" name="ppo_eval" output="screen" required="$(arg required)">
     <param name="ns" value="$(arg ns)"/>
     <param name="set" value="$(arg set)"/>

@@ -40,12 +40,17 @@ class EvalPathsTest(unittest.TestCase):
         # (an untrained policy may end every one the same way, e.g. out through the back).
         self.assertGreaterEqual(len({(r["steps"], r["end_x"]) for r in fast_rows}), 2,
                                 "want episodes that end at different steps and places")
+        # One assertion over every episode and field: rosunit's XML report drops subTest messages.
+        mismatches = []
         for ros, fast in zip(ros_rows, fast_rows):
-            with self.subTest(episode=ros["episode_id"]):
-                self.assertEqual((ros["steps"], ros["collisions"]), (fast["steps"], fast["collisions"]))
-                for k in COMPARED:
-                    self.assertAlmostEqual(float(ros[k]), float(fast[k]), delta=1e-6 * (1 + abs(float(fast[k]))),
-                                           msg=k)
+            if (ros["steps"], ros["collisions"]) != (fast["steps"], fast["collisions"]):
+                mismatches.append(f"episode {ros['episode_id']}: steps, collisions {ros['steps']}, {ros['collisions']} "
+                                  f"(ROS) against {fast['steps']}, {fast['collisions']} (fast)")
+            for k in COMPARED:
+                a, b = float(ros[k]), float(fast[k])
+                if abs(a - b) > 1e-6 * (1 + abs(b)):
+                    mismatches.append(f"episode {ros['episode_id']}: {k} {a!r} (ROS) against {b!r} (fast)")
+        self.assertEqual(mismatches, [], "ROS and fast path differ:\n" + "\n".join(mismatches))
 
 
 if __name__ == "__main__":

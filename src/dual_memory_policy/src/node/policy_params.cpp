@@ -16,7 +16,7 @@ namespace {
 
 const char* const kParamNames[] = {"weights", "mode", "enabled", "action_scale", "zero_when_disabled", "goal", "sensor_timeout_s",
                                    "frame_prefix", "seed", "diagnostics_period_s",
-                                   "latency_window", "overrun_threshold_s", "stream", "lcm_url",
+                                   "latency_window", "overrun_threshold_s", "wait_for_episode", "stream", "lcm_url",
                                    "lcm_channel_prefix", "lcm_key_file", "producer_id"};
 
 [[noreturn]] void badParam(const ros::NodeHandle& pnh, const std::string& name,
@@ -84,6 +84,7 @@ PolicyNodeParams readPolicyNodeParams(const ros::NodeHandle& pnh) {
   }
   readOptional(pnh, "enabled", p.enabled, "a bool");
   readOptional(pnh, "zero_when_disabled", p.zero_when_disabled, "a bool");
+  readOptional(pnh, "wait_for_episode", p.wait_for_episode, "a bool");
 
   XmlRpc::XmlRpcValue goal;
   if (readOptional(pnh, "goal", goal, "a list [x, y, z] of numbers")) {

@@ -33,6 +33,10 @@ struct PolicyNodeParams {
   double diagnostics_period_s = 1.0;          // wall clock
   int latency_window = 200;                   // ticks in the latency statistics
   double overrun_threshold_s = 0.05;          // a tick slower than this is an overrun
+  // Answer no scan before the first `episode` message (always so with ~stream): in lockstep the
+  // simulator re-publishes step 0 until answered, so no step is flown without its episode's
+  // memory reset even if the episode topic connects after the scan (launch/eval.launch).
+  bool wait_for_episode = false;
   // Training producer (explore mode only, docs/training_ros.md): rollout chunks over LCM,
   // weights and step quotas from the trainer's announces.
   bool stream = false;

@@ -29,7 +29,7 @@ PolicyRos::PolicyRos(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
       swap_(initialModel()),
       sampler_(samplerSeed(params_.seed)),
       tf_listener_(tf_buffer_),
-      sync_(params_.stream),
+      sync_(params_.stream || params_.wait_for_episode),
       sensors_(params_.sensor_timeout_s),
       rules_(swap_.current()->policy.config().t_max, params_.stream, params_.enabled),
       action_scale_(params_.action_scale),

@@ -27,7 +27,7 @@ struct EpisodeMessage {
 
 class ScanSync {
  public:
-  // episode_required (~stream): no scan is answered before the first episode message (a
+  // episode_required (~stream or ~wait_for_episode): no scan is answered before the first episode message (a
   // streamed step needs its outcome; the simulator republishes the scan until it is answered).
   explicit ScanSync(bool episode_required) : episode_required_(episode_required) {}
 

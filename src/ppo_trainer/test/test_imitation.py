@@ -68,10 +68,15 @@ def test_oracle_demonstrations_are_whole_labelled_episodes(oracle_demos):
 
 def test_share_zero_flies_the_students_mean_and_still_labels(student, tmp_path):
     out = tmp_path / "student.bin"
-    res = fly(student, out, 0.0, episodes=1, layouts="0")
+    res = fly(student, out, 0.0, episodes=1, layouts="0", extra=[f"--episodes_csv={out.with_suffix('.csv')}"])
     assert res.returncode == 0, res.stderr
-    r = demos.read_demos(str(out)).records
+    d = demos.read_demos(str(out))
+    r = d.records
     assert not np.any(r["flags"] & demos.FLAG_EXPERT)
+    # Each episode carries its contact onsets, as many as the worker counted.
+    (ep,) = demos.episodes([d], d.header["obs_version"])
+    (row,) = ev.read_episodes_csv(str(out.with_suffix(".csv")))
+    assert ep.collided.shape == (len(ep.obs),) and int(ep.collided.sum()) == int(row["collisions"])
     # The fresh student hardly moves while the oracle asks for speed: the labels are not the flown actions.
     assert np.abs(r["taken_u"] - r["expert_u"]).max() > 0.3
     model, _ = load_policy(student)
@@ -145,6 +150,39 @@ def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion_in
                                                                                           rel=1e-5)
         with pytest.raises(ValueError, match="unknown cloning loss 'huber'"):
             imitation.clone_loss(model, [ep], 0.0, "huber")
+
+
+def test_contact_lead_marks_the_window_up_to_each_contact_onset():
+    collided = np.zeros(12, bool)
+    collided[[1, 8]] = True
+    assert imitation.contact_lead(collided, 3).nonzero()[0].tolist() == [0, 1, 6, 7, 8]
+    assert not imitation.contact_lead(np.zeros(5, bool), 3).any()
+
+
+def test_contact_weight_counts_the_steps_that_led_into_a_contact():
+    torch.manual_seed(1)
+    model = PolicyNet(PolicyConfig(variant="mlp"))
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(0, 1, (6, 371)).astype(np.float32)
+    labels = rng.uniform(-1, 1, (6, 4)).astype(np.float32)
+    collided = np.array([False, False, False, True, False, False])
+    ep = demos.Episode(source="x", layout=6, movers=2, obs=obs, expert_u=labels, expert_share=0.0, goal=False,
+                       ended=True, collided=collided)
+    unrecorded = demos.Episode(source="y", layout=6, movers=2, obs=obs, expert_u=labels, expert_share=0.0,
+                               goal=False, ended=True)
+    with torch.no_grad():
+        mean = model(torch.from_numpy(obs)[None], torch.tensor([[True] + [False] * 5]), torch.arange(6)[None]).mean[0]
+        err = ((mean.numpy() - labels) ** 2).sum(-1)
+        w = np.array([1, 1, 4, 4, 1, 1])  # window 2: steps 2 and 3 weigh 1 + 3
+        assert float(imitation.clone_loss(model, [ep], contact_weight=3.0, contact_window=2)) == \
+            pytest.approx((err * w).sum() / w.sum(), rel=1e-5)
+        # Off, or an episode without contact flags: the plain mean.
+        assert float(imitation.clone_loss(model, [ep], contact_weight=0.0, contact_window=2)) == \
+            pytest.approx(err.mean(), rel=1e-5)
+        assert float(imitation.clone_loss(model, [unrecorded], contact_weight=3.0, contact_window=2)) == \
+            pytest.approx(err.mean(), rel=1e-5)
+    with pytest.raises(ValueError, match="contact weight and window >= 0"):
+        imitation.clone(model, [ep], imitation.CloneConfig(contact_weight=-1.0, holdout_every=0))
 
 
 def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):

@@ -145,6 +145,18 @@ def test_update_with_zero_learning_rate_keeps_ratio_one_and_normal_rate_moves_th
     assert after > 1e-3  # the policy moved
 
 
+def test_a_critic_only_update_moves_the_value_head_alone():
+    m1, segments, _ = produce_across_a_swap(PolicyConfig(variant="dual"), False)
+    batch = build_batch(segments, m1, None, PPOConfig())
+    before = {n: p.detach().clone() for n, p in m1.named_parameters()}
+    PPOUpdater(m1, PPOConfig()).update(batch, version=1, critic_only=True)
+    moved = {n for n, p in m1.named_parameters() if not torch.equal(p, before[n])}
+    assert moved == {"critic.weight", "critic.bias"}
+    assert PPOUpdater(m1, PPOConfig()).check(batch, version=1)[0] < 1e-4  # the policy as it was
+    with pytest.raises(ValueError, match="critic_warmup_updates must be >= 0"):
+        PPOConfig(critic_warmup_updates=-1)
+
+
 @pytest.mark.parametrize("variant", ["lstm", "transformer", "dual"])
 def test_packed_rows_of_several_episodes_reproduce_the_producer(variant):
     c = PolicyConfig(variant=variant)

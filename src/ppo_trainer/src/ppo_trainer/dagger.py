@@ -29,7 +29,7 @@ import numpy as np
 
 from ppo_trainer.demos import DemoFileError, Episode, episodes, read_demos
 from ppo_trainer.evaluate import EvaluationError, find_worker, read_episodes_csv
-from ppo_trainer.imitation import LOSSES, CloneConfig, clone, start_model
+from ppo_trainer.imitation import LOSSES, CloneConfig, add_contact_args, clone, start_model
 from ppo_trainer.model import VARIANTS
 from ppo_trainer.threads import set_compute_threads
 from ppo_trainer.weights import WeightFileError, load_policy, write_weight_file
@@ -159,6 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="extra weight of steps whose label departs from the observed motion (imitation)")
     p.add_argument("--loss", choices=LOSSES, default=CloneConfig.loss,
                    help="cloning error, squared or absolute (imitation; held-out loss always squared)")
+    add_contact_args(p)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--step-budget", type=int, default=0,
                    help="environment steps in all, the start file's training steps included (0: no limit)")
@@ -236,6 +237,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                                                     lr=args.lr,
                                                     episodes_per_batch=args.batch,
                                                     decision_weight=args.decision_weight, loss=args.loss,
+                                                    contact_weight=args.contact_weight,
+                                                    contact_window=args.contact_window,
                                                     seed=args.seed + k),
                         os.path.join(run, "imitation.csv"))
             student = os.path.join(run, f"policy_{k}.uavw")

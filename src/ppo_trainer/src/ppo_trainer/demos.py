@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import struct
 from dataclasses import dataclass
-from typing import Any, Dict, List, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -43,6 +43,7 @@ class Episode:
     expert_share: float   # of the steps the expert flew
     goal: bool            # terminated with a positive last reward: the goal bonus (a crash's is negative)
     ended: bool           # its last step terminated or truncated it (a worker stopped by max_steps cuts some)
+    collided: Optional[np.ndarray] = None  # (T,) bool: a contact began at this step (None: not recorded)
 
 
 def read_demos(path: str) -> Demos:
@@ -84,5 +85,6 @@ def episodes(demos: Sequence[Demos], obs_version: int) -> List[Episode]:
                                obs=np.ascontiguousarray(e["obs"]), expert_u=np.ascontiguousarray(e["expert_u"]),
                                expert_share=float(np.mean((e["flags"] & FLAG_EXPERT) != 0)),
                                goal=bool(last & FLAG_TERMINATED) and float(e["reward"][-1]) > 0.0,
-                               ended=bool(last & (FLAG_TERMINATED | FLAG_TRUNCATED))))
+                               ended=bool(last & (FLAG_TERMINATED | FLAG_TRUNCATED)),
+                               collided=(e["flags"] & FLAG_COLLIDED) != 0))
     return out

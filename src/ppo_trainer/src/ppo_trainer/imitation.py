@@ -43,6 +43,11 @@ class CloneConfig:
     # |label - velocity|^2 over vx, vy, vz (both in limit units). A clone otherwise learns to
     # continue the motion it sees and never the decision to change it (docs/imitation.md).
     decision_weight: float = 0.0
+    # Steps that led into a contact weigh more: 1 + contact_weight on the contact_window steps
+    # up to and including each contact's first step. Where the student flew, the oracle's labels
+    # there are the way out that the clone missed (docs/imitation.md).
+    contact_weight: float = 0.0
+    contact_window: int = 20
     # > 0: exactly this many gradient steps instead of `epochs` passes (passes over the data
     # repeat, reshuffled, and the last may be partial). DAgger's data grows every iteration;
     # a fixed number of steps keeps each clone's cost flat.
@@ -76,10 +81,27 @@ def _batch(eps: Sequence[Episode]):
 LOSSES = ("squared", "absolute")
 
 
+def contact_lead(collided: np.ndarray, window: int) -> np.ndarray:
+    """True on the `window` steps up to and including each step where a contact began."""
+    onsets = np.flatnonzero(collided)
+    lead = np.zeros(len(collided), bool)
+    for s in onsets:
+        lead[max(0, s - window + 1):s + 1] = True
+    return lead
+
+
+def _contact_leads(eps: Sequence[Episode], t: int, window: int) -> torch.Tensor:
+    lead = np.zeros((len(eps), t), bool)
+    for i, e in enumerate(eps):
+        if e.collided is not None:
+            lead[i, :len(e.collided)] = contact_lead(e.collided, window)
+    return torch.from_numpy(lead)
+
+
 def clone_loss(model: PolicyNet, eps: Sequence[Episode], decision_weight: float = 0.0,
-               loss: str = "squared") -> torch.Tensor:
+               loss: str = "squared", contact_weight: float = 0.0, contact_window: int = 0) -> torch.Tensor:
     """Weighted mean over real steps of the squared (or absolute) error of the mean action,
-    summed over dimensions (weights: CloneConfig.decision_weight)."""
+    summed over dimensions (weights: CloneConfig.decision_weight and contact_weight)."""
     if loss not in LOSSES:
         raise ValueError(f"unknown cloning loss '{loss}' (known: {', '.join(LOSSES)})")
     obs, starts, steps, target, mask = _batch(eps)
@@ -90,6 +112,8 @@ def clone_loss(model: PolicyNet, eps: Sequence[Episode], decision_weight: float 
     if decision_weight > 0.0:
         velocity = obs[..., LIDAR_BINS:LIDAR_BINS + 3]  # body-frame velocity / action limits
         w = w * (1.0 + decision_weight * ((target[..., :3] - velocity) ** 2).sum(-1))
+    if contact_weight > 0.0 and contact_window > 0:
+        w = w * (1.0 + contact_weight * _contact_leads(eps, w.shape[1], contact_window).to(w.dtype))
     return (err * w).sum() / w.sum()
 
 
@@ -129,6 +153,9 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
         raise ValueError("no training episodes")
     if cfg.steps < 0 or cfg.epochs < 1:
         raise ValueError(f"cloning needs epochs >= 1 and steps >= 0 (got {cfg.epochs} and {cfg.steps})")
+    if cfg.contact_weight < 0 or cfg.contact_window < 0:
+        raise ValueError(f"cloning needs contact weight and window >= 0 (got {cfg.contact_weight} and "
+                         f"{cfg.contact_window})")
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
     writer = None
     log_file = None
@@ -155,7 +182,8 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
                 for part in _batches(train, cfg.episodes_per_batch, rng):
                     if done == total_steps:
                         break
-                    loss = clone_loss(model, part, cfg.decision_weight, cfg.loss)
+                    loss = clone_loss(model, part, cfg.decision_weight, cfg.loss, cfg.contact_weight,
+                                      cfg.contact_window)
                     opt.zero_grad()
                     loss.backward()
                     torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
@@ -178,6 +206,14 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
     with torch.no_grad():
         model.actor_logstd.fill_(cfg.log_std)
     return result
+
+
+def add_contact_args(p: argparse.ArgumentParser) -> None:
+    """The contact weighting's two options, shared with ppo_trainer.dagger."""
+    p.add_argument("--contact-weight", type=float, default=CloneConfig.contact_weight,
+                   help="extra weight of the steps that led into a contact (0: off)")
+    p.add_argument("--contact-window", type=int, default=CloneConfig.contact_window,
+                   help="steps up to and including a contact's first that --contact-weight covers")
 
 
 def start_model(init: Optional[str], variant: str, seed: int) -> Tuple[PolicyNet, int]:
@@ -206,6 +242,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                    help="extra weight of steps whose label departs from the observed motion")
     p.add_argument("--loss", choices=LOSSES, default=CloneConfig.loss,
                    help="error of the mean action that training minimises (the held-out loss is always squared)")
+    add_contact_args(p)
     p.add_argument("--log-std", type=float, default=CloneConfig.log_std, help="action log-std of the written file")
     p.add_argument("--seed", type=int, default=CloneConfig.seed)
     # One thread: batches of a few episodes are too small for two (2 measured 2.1x slower).
@@ -227,7 +264,9 @@ def main(argv: Optional[List[str]] = None) -> int:
               f" of the steps; {c.variant} model", file=sys.stderr)
         res = clone(model, eps, CloneConfig(epochs=args.epochs, steps=args.steps, lr=args.lr, episodes_per_batch=args.batch,
                                             holdout_every=args.holdout, log_std=args.log_std,
-                                            decision_weight=args.decision_weight, loss=args.loss, seed=args.seed),
+                                            decision_weight=args.decision_weight, loss=args.loss,
+                                            contact_weight=args.contact_weight, contact_window=args.contact_window,
+                                            seed=args.seed),
                     args.log)
         sha = write_weight_file(args.out, model, policy_version=args.policy_version, training_step=steps)
     except (DemoFileError, WeightFileError, ValueError, OSError) as err:

@@ -53,10 +53,16 @@ class PPOConfig:
     pack_sequences: bool = True
     # Sequences per no-grad forward in the log-prob check.
     check_batch: int = 16
+    # The first this many updates of a run fit the value head alone (the rest of the model is
+    # held): a fine-tune from a cloned file starts with a value head that was never fitted to
+    # its features, and its advantages would steer the first policy updates at random.
+    critic_warmup_updates: int = 0
 
     def __post_init__(self) -> None:
         if self.context_refresh not in ("minibatch", "update"):
             raise ValueError(f"context_refresh must be 'minibatch' or 'update', got {self.context_refresh!r}")
+        if self.critic_warmup_updates < 0:
+            raise ValueError(f"critic_warmup_updates must be >= 0, got {self.critic_warmup_updates}")
 
 
 @dataclass
@@ -379,8 +385,9 @@ class PPOUpdater:
                                          starts=torch.cat([c.starts for c in contexts], dim=0))
         return max_lp, max_v, gate_sum / gate_n if gate_n else float("nan"), context
 
-    def update(self, batch: SequenceBatch, version: Optional[int] = None) -> UpdateStats:
-        """One PPO update; `version` is the weights' policy version for the log-prob check."""
+    def update(self, batch: SequenceBatch, version: Optional[int] = None, critic_only: bool = False) -> UpdateStats:
+        """One PPO update; `version` is the weights' policy version for the log-prob check.
+        critic_only: only the value head learns, from the value loss (PPOConfig.critic_warmup_updates)."""
         cfg = self.cfg
         st = UpdateStats(sequences=batch.n_sequences, steps=int(batch.valid.sum()),
                          train_steps=int(batch.train.sum()))
@@ -411,10 +418,14 @@ class PPOUpdater:
                 new_lp = log_prob(out.mean, out.log_std, b.u)
                 terms = ppo_loss(new_lp, b.old_log_prob, b.advantages, out.value, b.old_value,
                                  b.returns, out.log_std, b.train, cfg)
-                loss = terms.loss
+                loss = cfg.vf_coef * terms.value_loss if critic_only else terms.loss
                 t_bwd = time.perf_counter()
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
+                if critic_only:  # Adam leaves parameters without a gradient as they are
+                    for name, p in self.model.named_parameters():
+                        if not name.startswith("critic."):
+                            p.grad = None
                 t_opt = time.perf_counter()
                 gn = torch.nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
                 self.optimizer.step()

@@ -470,7 +470,8 @@ class Trainer:
             if self.cfg.ppo.anneal_lr:
                 left = max(0.0, 1.0 - self.training_step / self.cfg.total_steps)
                 self.updater.set_learning_rate(self.cfg.ppo.learning_rate * left)
-            stats = self.updater.update(batch, self.version)
+            stats = self.updater.update(batch, self.version,
+                                        critic_only=self.update_index < self.cfg.ppo.critic_warmup_updates)
             if self.cfg.obs_norm:
                 self._update_obs_norm(batch.obs[batch.valid].numpy())
             lag = int(self.version - batch.version[batch.valid].min()) if bool(batch.valid.any()) else 0

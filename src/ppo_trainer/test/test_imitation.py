@@ -231,6 +231,9 @@ def test_the_recipe_config_sets_the_options_and_flags_win(tmp_path):
     bad.write_text("decision-wieght: 10\n")
     assert dagger.main(["--run", str(tmp_path / "r"), "--config", str(bad)]) == 2
     assert not (tmp_path / "r").exists()
+    with pytest.raises(SystemExit) as exit_info:  # argparse's error: before anything is flown
+        dagger.main(["--run", str(tmp_path / "r"), "--contact-weight", "-1"])
+    assert exit_info.value.code == 2 and not (tmp_path / "r").exists()
 
 
 def test_bad_input_is_refused_by_name(student, tmp_path):

@@ -187,9 +187,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     except ValueError:
         p.error("--shares and --epochs must be comma-separated numbers")
     if not all(0.0 <= s <= 1.0 for s in shares) or not all(e >= 1 for e in epochs) or args.iterations < 1 \
-            or args.workers < 1 or args.step_budget < 0 or args.clone_steps < 0:
+            or args.workers < 1 or args.step_budget < 0 or args.clone_steps < 0 \
+            or args.contact_weight < 0 or args.contact_window < 0:
         p.error("--shares must be numbers in [0, 1]; --epochs, --iterations and --workers >= 1; "
-                "--step-budget and --clone-steps >= 0")
+                "--step-budget, --clone-steps, --contact-weight and --contact-window >= 0")
     set_compute_threads(args.threads)
     run = args.run
     os.makedirs(run, exist_ok=True)

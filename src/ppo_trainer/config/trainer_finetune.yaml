@@ -1,4 +1,5 @@
-# PPO fine-tune of a DAgger file (docs/training.md, "PPO after DAgger"), e.g. the shipped one:
+# PPO fine-tune of a DAgger file (docs/training.md, "Contacts with movers", probe P: 400k steps from
+# the shipped file gained nothing on two seeds; not part of the recipe), e.g.:
 #   INIT_WEIGHTS=src/dual_memory_policy/weights/dual_gate.uavw LAYOUTS="<dagger_recipe.yaml's list>" \
 #   TRAINER_CONFIG=src/ppo_trainer/config/trainer_finetune.yaml STEPS=400000 bash scripts/train.sh
 base: trainer_generated.yaml

@@ -110,7 +110,9 @@ class TrainLoopTest(unittest.TestCase):
                       [(s.update, s.policy_version, s.batch_steps, f"{s.collect_steps_per_s:.0f}",
                         f"{s.max_logprob_diff:.1e}") for s in stats])
         self.assertEqual(versions, sorted(versions), "the node's policy version went back")
-        self.assertEqual(versions[0], 0, "the node did not start with the trainer's version 0")
+        # /diagnostics comes once a second, and version 0 may last less (256 steps): that the node
+        # flew it shows in update 1, whose batch of version-0 steps passes the log-prob check below.
+        self.assertLessEqual(versions[0], 1, "the node's first reported version is past the trainer's first update")
         for s in stats:
             self.assertEqual(s.policy_version, s.update)
             self.assertLessEqual(s.max_logprob_diff, LOGPROB_TOL,

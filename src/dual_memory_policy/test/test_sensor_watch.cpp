@@ -18,6 +18,18 @@ TEST(SensorWatch, test_sensors_never_received_are_silent) {
   EXPECT_EQ(w.silence(1000 * kMs), "");
 }
 
+TEST(SensorWatch, test_the_watchdog_waits_a_timeout_from_its_first_clocked_tick_for_the_first_sensors) {
+  SensorWatch w(0.25);
+  EXPECT_EQ(w.watchdog(0), "") << "no clock yet (sim time before the first /clock)";
+  EXPECT_EQ(w.watchdog(50 * kMs), "");
+  EXPECT_EQ(w.watchdog(300 * kMs), "") << "a lockstep clock that waits at 0.05 s never gets here";
+  EXPECT_EQ(w.watchdog(301 * kMs), "no valid scan received yet");
+  EXPECT_TRUE(w.silent());
+  w.scanReceived(400 * kMs);
+  EXPECT_EQ(w.watchdog(400 * kMs), "no valid odometry received yet");
+  EXPECT_EQ(w.timeouts(), 1u);
+}
+
 TEST(SensorWatch, test_silence_after_the_timeout_names_the_sensor_and_its_age) {
   SensorWatch w(0.25);
   w.scanReceived(1000 * kMs);

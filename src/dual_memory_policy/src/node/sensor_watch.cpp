@@ -27,6 +27,9 @@ std::string SensorWatch::silence(int64_t now_ns) const {
 }
 
 std::string SensorWatch::watchdog(int64_t now_ns) {
+  if (first_tick_ns_ == 0) first_tick_ns_ = now_ns;
+  const bool never_received = last_scan_ns_ == 0 || last_odom_ns_ == 0;
+  if (never_received && (first_tick_ns_ == 0 || (now_ns - first_tick_ns_) * 1e-9 <= timeout_s_)) return "";
   std::string why = silence(now_ns);
   if (!why.empty() && !silent_) {
     silent_ = true;

@@ -19,7 +19,9 @@ class SensorWatch {
   // Why the sensors are silent at now_ns ("no valid scan for 0.31 s", ...), or "" if not.
   std::string silence(int64_t now_ns) const;
   // The watchdog's tick: why a zero setpoint is due, or "". The first tick of a silence counts
-  // a timeout.
+  // a timeout. A sensor never received is silent here only once the timeout has passed since
+  // the first tick with a clock (now_ns > 0): a lockstep simulator's clock waits for the node's
+  // first answer, and a zero stamped with it would be taken as that answer.
   std::string watchdog(int64_t now_ns);
 
   enum class Answering {
@@ -38,6 +40,7 @@ class SensorWatch {
  private:
   double timeout_s_;
   int64_t last_scan_ns_ = 0, last_odom_ns_ = 0;
+  int64_t first_tick_ns_ = 0;
   bool silent_ = false;
   uint64_t timeouts_ = 0;
 };

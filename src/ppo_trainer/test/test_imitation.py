@@ -10,7 +10,7 @@ import csv
 import subprocess
 import sys
 from pathlib import Path
-from typing import List
+from typing import List, Tuple
 
 import numpy as np
 import pytest
@@ -128,18 +128,30 @@ def test_clone_steps_replace_epochs_and_may_end_mid_pass(tmp_path):
     assert any(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
 
 
-def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion_in_either_loss():
+def _mlp_and_episode_data(steps: int) -> Tuple[PolicyNet, np.ndarray, np.ndarray]:
+    """A seeded mlp, and random observations and labels of one episode of `steps` steps."""
     torch.manual_seed(1)
     model = PolicyNet(PolicyConfig(variant="mlp"))
     rng = np.random.default_rng(0)
-    obs = rng.uniform(0, 1, (5, 371)).astype(np.float32)
-    labels = rng.uniform(-1, 1, (5, 4)).astype(np.float32)
+    obs = rng.uniform(0, 1, (steps, 371)).astype(np.float32)
+    labels = rng.uniform(-1, 1, (steps, 4)).astype(np.float32)
+    return model, obs, labels
+
+
+def _mean_action(model: PolicyNet, obs: np.ndarray) -> np.ndarray:
+    """The model's deterministic action at each step of one episode, from a reset memory."""
+    first = torch.zeros(1, len(obs), dtype=torch.bool)
+    first[0, 0] = True
+    with torch.no_grad():
+        return model(torch.from_numpy(obs)[None], first, torch.arange(len(obs))[None]).mean[0].numpy()
+
+
+def test_decision_weight_counts_the_steps_whose_label_departs_from_the_motion_in_either_loss():
+    model, obs, labels = _mlp_and_episode_data(5)
     obs[:4, 360:363] = labels[:4, :3]  # the motion shows the label: weight 1
     obs[4, 360:363] = labels[4, :3] - 0.5  # a decision: weight 1 + k * 0.75
     ep = demos.Episode(source="x", layout=0, movers=0, obs=obs, expert_u=labels, expert_share=1.0, goal=False, ended=True)
-    with torch.no_grad():
-        mean = model(torch.from_numpy(obs)[None], torch.tensor([[True, False, False, False, False]]),
-                     torch.arange(5)[None]).mean[0].numpy()
+    mean = _mean_action(model, obs)
     err = ((mean - labels) ** 2).sum(-1)
     w = np.array([1, 1, 1, 1, 1 + 4 * 0.75])
     with torch.no_grad():
@@ -160,19 +172,14 @@ def test_contact_lead_marks_the_window_up_to_each_contact_onset():
 
 
 def test_contact_weight_counts_the_steps_that_led_into_a_contact():
-    torch.manual_seed(1)
-    model = PolicyNet(PolicyConfig(variant="mlp"))
-    rng = np.random.default_rng(0)
-    obs = rng.uniform(0, 1, (6, 371)).astype(np.float32)
-    labels = rng.uniform(-1, 1, (6, 4)).astype(np.float32)
+    model, obs, labels = _mlp_and_episode_data(6)
     collided = np.array([False, False, False, True, False, False])
     ep = demos.Episode(source="x", layout=6, movers=2, obs=obs, expert_u=labels, expert_share=0.0, goal=False,
                        ended=True, collided=collided)
     unrecorded = demos.Episode(source="y", layout=6, movers=2, obs=obs, expert_u=labels, expert_share=0.0,
                                goal=False, ended=True)
+    err = ((_mean_action(model, obs) - labels) ** 2).sum(-1)
     with torch.no_grad():
-        mean = model(torch.from_numpy(obs)[None], torch.tensor([[True] + [False] * 5]), torch.arange(6)[None]).mean[0]
-        err = ((mean.numpy() - labels) ** 2).sum(-1)
         w = np.array([1, 1, 4, 4, 1, 1])  # window 2: steps 2 and 3 weigh 1 + 3
         assert float(imitation.clone_loss(model, [ep], contact_weight=3.0, contact_window=2)) == \
             pytest.approx((err * w).sum() / w.sum(), rel=1e-5)

@@ -62,3 +62,19 @@ def test_a_skipped_step_or_a_missing_final_odometry_is_reported(node, monkeypatc
     f.on_odometry(odometry(1, 0.0))  # not the final stamp's
     assert f.wait_end(5.0).step == 2
     assert f.missing() == "no odometry of its final stamp arrived within 0.05 s"
+
+
+def test_silence_before_the_end_is_a_lost_end_and_a_short_wait_is_not(node, monkeypatch):
+    monkeypatch.setattr(node, "STALL_S", 0.2)
+    f = node.EpisodeFollower()
+    f.follow(3)
+    for k in range(3):  # the end, step 3, lost; the simulator is then silent
+        f.on_episode(step(3, k, 1.0))
+    assert f.wait_end(0.05) is None and not f.stalled  # the node's own timeout, before the stall
+    assert f.wait_end(5.0) is None and f.stalled
+    f.follow(4)
+    assert not f.stalled
+    f.on_episode(step(4, 0, 0.0))
+    f.on_episode(step(4, 1, 1.0, outcome=1))
+    f.on_odometry(odometry(1, 0.0))
+    assert f.wait_end(5.0).step == 1 and not f.stalled

@@ -174,6 +174,9 @@ std::map<std::string, Setter> setters() {
   odbl("yaw_gain", &O::yaw_gain);
   odbl("switch_cost", &O::switch_cost);
   odbl("switch_margin", &O::switch_margin);
+  s["oracle.switch_to_flown"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    p.oracle.switch_to_flown = toBool(k, v);
+  };
   oint("fit_steps", &O::fit_steps);
   // The two arrays take a comma-separated list of their length (a YAML sequence flattens to one).
   auto oarr = [&](const std::string& n, auto O::*m) {

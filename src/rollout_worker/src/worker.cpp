@@ -284,6 +284,9 @@ int RolloutWorker::tick() {
     log_prob_[s] = dmp::gaussianLogProb(u_[s], out_[s].mean, out_[s].log_std);
     const dmp::Action sp = dmp::actionToSetpoint(u_[s], limits_);
     for (int j = 0; j < dmp::kActDim; ++j) setpoints_(i, j) = sp[static_cast<size_t>(j)];
+    if (!experts_.empty() && expert_flew_[s] == 0) {
+      experts_[s]->flew(batch_->env(i), {sp[0], sp[1], sp[2], sp[3]});
+    }
   }
   batch_->step(setpoints_);
   int steps = 0;

@@ -105,4 +105,13 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
   return out;
 }
 
+void OraclePilot::flew(const Simulator& sim, const std::array<double, 4>& setpoint) {
+  Impl& m = *impl_;
+  if (!m.params.switch_to_flown || !m.prev.valid || sim.time_s() != m.prev_time_s) return;
+  const Eigen::Matrix3d r = sim.state().orientation.toRotationMatrix();
+  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  m.prev.v = Eigen::Vector2d(cy * setpoint[0] - sy * setpoint[1], sy * setpoint[0] + cy * setpoint[1]);
+}
+
 }  // namespace uav_sim

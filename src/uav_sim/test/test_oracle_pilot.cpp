@@ -156,7 +156,7 @@ TEST(OraclePilot, ConsistentLabelsWhereTwoWaysScoreAlike) {
   Simulator sim(config);
   int plain_jumps = 0, smooth_jumps = 0;
   size_t smooth_steps = 0;
-  for (const Eigen::Vector3d start : {Eigen::Vector3d(1.5, 0.0, 1.5), Eigen::Vector3d(1.5, 0.02, 1.5)}) {
+  for (const Eigen::Vector3d& start : {Eigen::Vector3d(1.5, 0.0, 1.5), Eigen::Vector3d(1.5, 0.02, 1.5)}) {
     ep.start_m = start;
     sim.reset(ep, 1);
     plain_jumps += lateralJumps(flyOracle(sim, &plain));
@@ -178,6 +178,44 @@ TEST(OraclePilot, ConsistentLabelsWhereTwoWaysScoreAlike) {
   EXPECT_GE(plain_jumps, 5) << "the scenes should make the unsmoothed oracle chatter";
   EXPECT_LE(smooth_jumps * 3, plain_jumps) << "plain " << plain_jumps << " smooth " << smooth_jumps;
   EXPECT_LE(smooth_jumps, static_cast<int>(smooth_steps / 40)) << "over " << smooth_steps << " steps";
+}
+
+// Where two ways score alike, a label measured against the flown setpoint (switch_to_flown)
+// keeps the side another pilot is taking; measured against the oracle's own last answer it
+// keeps the oracle's side. The other pilot takes the side the oracle does not choose.
+TEST(OraclePilot, SwitchToFlownKeepsTheFlownSide) {
+  const SimConfig config;
+  CustomEpisode ep = emptyCorridor(Eigen::Vector3d(1.5, 0.0, 1.5));
+  ep.goal_m = Eigen::Vector3d(12.0, 0.0, 1.5);
+  ep.layout.obstacles.push_back(box(6.0, 0.0, 0.4, 0.6));
+  Simulator sim(config);
+  OracleParams to_flown;
+  to_flown.switch_to_flown = true;
+  OraclePilot own(config, kLimits), flown(config, kLimits, to_flown);
+  sim.reset(ep, 1);
+  const Flight first = flyOracle(sim, &own, 20);
+  double side = 0.0;
+  for (const auto& a : first.actions) side += a[1];
+  ASSERT_NE(side, 0.0);
+  const double other = side > 0.0 ? -0.5 : 0.5;  // the other pilot's vy (m/s)
+  auto agreeing = [&](OraclePilot& pilot) {
+    sim.reset(ep, 1);
+    pilot.beginEpisode(sim);
+    int n = 0;
+    for (int k = 0; k < 20; ++k) {
+      const auto label = pilot.act(sim);
+      n += label[1] * other > 0.0 ? 1 : 0;
+      const std::array<double, 4> sp{1.0, other, 0.0, 0.0};
+      pilot.flew(sim, sp);
+      sim.setSetpoint(Setpoint{sp[0], sp[1], sp[2], sp[3]});
+      if (sim.step().done()) break;
+    }
+    return n;
+  };
+  const int n_own = agreeing(own), n_flown = agreeing(flown);
+  // Measured: 0 and 19 of 20.
+  EXPECT_LE(n_own, 5);
+  EXPECT_GE(n_flown, 15);
 }
 
 TEST(MoverForecast, MatchesTheSimulatorsMovers) {

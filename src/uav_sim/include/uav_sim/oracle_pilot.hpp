@@ -64,6 +64,11 @@ struct OracleParams {
   // near-equal plans keep the last choice instead of flipping between grid neighbours.
   double switch_cost = 30.0;
   double switch_margin = 0.0;
+  // The consistency terms' reference: false, the oracle's own last answer; true, the setpoint
+  // flown at the last step as told by flew() (in DAgger, the student's), so that between
+  // near-equal plans the label keeps the side the vehicle is already taking. switch_margin and
+  // the scoring order still follow the oracle's own last first command.
+  bool switch_to_flown = false;
   // Response-model fit: steps flown on a private simulator at construction.
   int fit_steps = 1600;
 };
@@ -85,6 +90,10 @@ class OraclePilot {
   // The setpoint for the simulator's current state: body-frame (base_stabilized, as the policy's
   // actions are) vx, vy, vz, yaw_rate, each within +-limits. Deterministic: same episode, same answers.
   std::array<double, 4> act(const Simulator& sim);
+  // The setpoint flown at this step when it was not act()'s answer (body frame, SI, as act()
+  // returns); with params.switch_to_flown the next step's consistency terms measure against
+  // it. Call after act() at the same simulator time; otherwise ignored.
+  void flew(const Simulator& sim, const std::array<double, 4>& setpoint);
 
   // Number of plans scored per act() call (for reports).
   int planCount() const;

@@ -203,6 +203,8 @@ def test_one_dagger_iteration_writes_its_student_and_log(student, tmp_path):
     assert (run / "dagger.png").stat().st_size > 0
     assert read_weight_file(str(run / "policy_final.uavw")).header["policy_version"] == 1
     assert sorted(p.name for p in run.glob("demos_*")) == ["demos_0_0.bin", "demos_0_1.bin"]
+    epochs = list(csv.DictReader(open(run / "imitation.csv")))
+    assert [(e["iteration"], e["epoch"]) for e in epochs] == [("0", "1"), ("0", "2")]
 
 
 def test_the_step_budget_cuts_the_flights_and_ends_the_run(student, tmp_path, capfd):

@@ -207,8 +207,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             student = os.path.join(run, f"policy_{start - 1}.uavw")
             model, _ = load_policy(student)
             print(f"dagger: resuming after iteration {start - 1}", file=sys.stderr)
-        if start == 0 and os.path.exists(log_path):
-            os.remove(log_path)
+        if start == 0:  # a fresh run: no log rows of an earlier, unfinished one
+            for path in (log_path, os.path.join(run, "imitation.csv")):
+                if os.path.exists(path):
+                    os.remove(path)
         by_file: Dict[str, List[Episode]] = {}  # every demonstration file's episodes, once read
         for k in range(start, args.iterations):
             share = shares[min(k, len(shares) - 1)]
@@ -241,7 +243,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                                                     contact_weight=args.contact_weight,
                                                     contact_window=args.contact_window,
                                                     seed=args.seed + k),
-                        os.path.join(run, "imitation.csv"))
+                        os.path.join(run, "imitation.csv"), log_iteration=k)
             student = os.path.join(run, f"policy_{k}.uavw")
             write_weight_file(student, model, policy_version=k + 1,
                               training_step=init_steps + sum(len(e.obs) for e in data))

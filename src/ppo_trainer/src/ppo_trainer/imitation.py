@@ -144,8 +144,10 @@ def evaluate_loss(model: PolicyNet, eps: List[Episode], size: int) -> float:
     return total / steps
 
 
-def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Optional[str] = None) -> dict:
-    """Trains model in place; returns the last epoch's losses."""
+def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Optional[str] = None,
+          log_iteration: Optional[int] = None) -> dict:
+    """Trains model in place; returns the last epoch's losses. With log_iteration, each CSV row
+    starts with it in an iteration column (DAgger's iteration, many clones in one file)."""
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     train, held = split(eps, cfg.holdout_every)
@@ -164,7 +166,9 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
         log_file = open(log_path, "a", newline="")
         writer = csv.writer(log_file)
         if new:
-            writer.writerow(["epoch", "train_loss", "holdout_loss", "train_episodes", "holdout_episodes", "lr"])
+            writer.writerow((["iteration"] if log_iteration is not None else [])
+                            + ["epoch", "train_loss", "holdout_loss", "train_episodes", "holdout_episodes", "lr"])
+    lead = [log_iteration] if log_iteration is not None else []
     result = {}
     per_pass = math.ceil(len(train) / cfg.episodes_per_batch)
     total_steps = cfg.steps if cfg.steps > 0 else cfg.epochs * per_pass
@@ -197,7 +201,7 @@ def clone(model: PolicyNet, eps: List[Episode], cfg: CloneConfig, log_path: Opti
                 result = {"epoch": done / per_pass, "train_loss": total / steps,
                           "holdout_loss": evaluate_loss(model, held, cfg.episodes_per_batch)}
                 if writer:
-                    writer.writerow([f"{result['epoch']:g}", f"{result['train_loss']:.6f}",
+                    writer.writerow(lead + [f"{result['epoch']:g}", f"{result['train_loss']:.6f}",
                                      f"{result['holdout_loss']:.6f}", len(train), len(held), f"{lr:.3g}"])
                     log_file.flush()
     finally:

@@ -65,7 +65,12 @@ TEST(Params, test_oracle_fields_reach_the_experts_planner_from_yaml_and_flags) {
   EXPECT_THROW(loadParams(1, not_number), std::invalid_argument);
   const char* short_list[] = {"--oracle.path_speed_fraction=0.5,1"};
   EXPECT_THROW(loadParams(1, short_list), std::invalid_argument);
-  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 28u);
+  const char* to_flown[] = {"--oracle.switch_to_flown=true"};
+  EXPECT_TRUE(loadParams(1, to_flown).oracle.switch_to_flown);
+  EXPECT_FALSE(p.oracle.switch_to_flown);
+  const char* not_bool[] = {"--oracle.switch_to_flown=maybe"};
+  EXPECT_THROW(loadParams(1, not_bool), std::invalid_argument);
+  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 29u);
 }
 
 TEST(Params, test_unknown_name_is_refused_by_name) {

@@ -14,6 +14,15 @@
 #include <stdexcept>
 
 namespace uav_sim {
+namespace {
+
+// The vehicle's yaw in odom: the base_stabilized frame's rotation about z.
+double yawOf(const VehicleState& s) {
+  const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
+  return std::atan2(r(1, 0), r(0, 0));
+}
+
+}  // namespace
 
 struct OraclePilot::Impl {
   Impl(const SimConfig& config, const std::array<double, 4>& lim, const OracleParams& p)
@@ -93,8 +102,7 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
   const Eigen::Vector2d v_world = now.v;
 
   // World-frame velocity to base_stabilized (yaw-only frame); hold yaw 0 and the goal's height.
-  const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
-  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  const double yaw = yawOf(s);
   const double cy = std::cos(yaw), sy = std::sin(yaw);
   std::array<double, 4> out;
   out[0] = cy * v_world.x() + sy * v_world.y();
@@ -108,8 +116,7 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
 void OraclePilot::flew(const Simulator& sim, const std::array<double, 4>& setpoint) {
   Impl& m = *impl_;
   if (!m.params.switch_to_flown || !m.prev.valid || sim.time_s() != m.prev_time_s) return;
-  const Eigen::Matrix3d r = sim.state().orientation.toRotationMatrix();
-  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  const double yaw = yawOf(sim.state());
   const double cy = std::cos(yaw), sy = std::sin(yaw);
   m.prev.v = Eigen::Vector2d(cy * setpoint[0] - sy * setpoint[1], sy * setpoint[0] + cy * setpoint[1]);
 }

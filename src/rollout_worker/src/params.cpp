@@ -177,6 +177,9 @@ std::map<std::string, Setter> setters() {
   s["oracle.switch_to_flown"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
     p.oracle.switch_to_flown = toBool(k, v);
   };
+  s["oracle.movers_from_scan"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    p.oracle.movers_from_scan = toBool(k, v);
+  };
   oint("fit_steps", &O::fit_steps);
   // The two arrays take a comma-separated list of their length (a YAML sequence flattens to one).
   auto oarr = [&](const std::string& n, auto O::*m) {

@@ -70,7 +70,10 @@ TEST(Params, test_oracle_fields_reach_the_experts_planner_from_yaml_and_flags) {
   EXPECT_FALSE(p.oracle.switch_to_flown);
   const char* not_bool[] = {"--oracle.switch_to_flown=maybe"};
   EXPECT_THROW(loadParams(1, not_bool), std::invalid_argument);
-  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 29u);
+  const char* from_scan[] = {"--oracle.movers_from_scan=true"};
+  EXPECT_TRUE(loadParams(1, from_scan).oracle.movers_from_scan);
+  EXPECT_FALSE(p.oracle.movers_from_scan);
+  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 30u);
 }
 
 TEST(Params, test_unknown_name_is_refused_by_name) {

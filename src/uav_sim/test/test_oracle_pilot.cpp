@@ -218,6 +218,53 @@ TEST(OraclePilot, SwitchToFlownKeepsTheFlownSide) {
   EXPECT_GE(n_flown, 15);
 }
 
+// With movers_from_scan the oracle knows a mover only once a scan return lies on it: while the
+// mover is beyond the lidar's range it flies as in the same corridor without the mover (the
+// ground-truth oracle does not), and it still passes the mover a straight flight hits.
+TEST(OraclePilot, MoversFromScanPlansAroundSightedMoversOnly) {
+  const SimConfig config;
+  CustomEpisode ep = oneMover();
+  ep.layout.movers[0].x_m = 9.0;  // 7.5 m ahead of the start: out of the lidar's 5 m
+  CustomEpisode bare = ep;
+  bare.layout.movers.clear();
+  OracleParams from_scan;
+  from_scan.movers_from_scan = true;
+  OraclePilot truth(config, kLimits), sighted(config, kLimits, from_scan), blind(config, kLimits, from_scan);
+  Simulator sim(config), sim_truth(config), sim_bare(config);
+  int hit_seeds = 0, truth_differs = 0;
+  for (uint64_t seed = 1; seed <= 40 && hit_seeds < 3; ++seed) {
+    sim.reset(ep, seed);
+    if (flyOracle(sim, nullptr, 100).contacts == 0) continue;
+    ++hit_seeds;
+    sim.reset(ep, seed);
+    sim_truth.reset(ep, seed);
+    sim_bare.reset(bare, seed);
+    sighted.beginEpisode(sim);
+    truth.beginEpisode(sim_truth);
+    blind.beginEpisode(sim_bare);
+    int unseen_steps = 0;
+    for (int k = 0; k < 200; ++k) {
+      const double gap = (sim.state().position_m.head<2>() - sim.moverPositions_m()[0]).norm() - ep.layout.movers[0].radius_m;
+      if (gap <= sim.scan().range_max_m + 0.1) break;
+      const auto a = sighted.act(sim);
+      ASSERT_EQ(a, blind.act(sim_bare)) << "seed " << seed << " step " << k;
+      truth_differs += a != truth.act(sim_truth) ? 1 : 0;
+      ++unseen_steps;
+      for (Simulator* s : {&sim, &sim_truth, &sim_bare}) s->setSetpoint(Setpoint{a[0], a[1], a[2], a[3]});
+      sim.step();
+      sim_truth.step();
+      sim_bare.step();
+    }
+    EXPECT_GT(unseen_steps, 5) << "seed " << seed;
+    sim.reset(ep, seed);
+    const Flight f = flyOracle(sim, &sighted);
+    EXPECT_EQ(f.outcome, EpisodeOutcome::kReachedGoal) << "seed " << seed;
+    EXPECT_EQ(f.contacts, 0) << "seed " << seed;
+  }
+  EXPECT_EQ(hit_seeds, 3);
+  EXPECT_GT(truth_differs, 0) << "the ground-truth oracle should plan around the mover before it is in range";
+}
+
 TEST(MoverForecast, MatchesTheSimulatorsMovers) {
   Simulator sim(SimConfig{});
   sim.reset(9, 5);

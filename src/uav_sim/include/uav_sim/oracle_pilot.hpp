@@ -69,6 +69,10 @@ struct OracleParams {
   // near-equal plans the label keeps the side the vehicle is already taking. switch_margin and
   // the scoring order still follow the oracle's own last first command.
   bool switch_to_flown = false;
+  // The movers the plans avoid: false, every mover from the episode's start (ground truth);
+  // true, each one only from the first scan with a return on it (what the policy's lidar can
+  // have seen: in range and not hidden), and then for the rest of the episode, as if remembered.
+  bool movers_from_scan = false;
   // Response-model fit: steps flown on a private simulator at construction.
   int fit_steps = 1600;
 };

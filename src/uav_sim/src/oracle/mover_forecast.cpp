@@ -47,6 +47,7 @@ void MoverForecast::observe(const std::vector<Eigen::Vector2d>& p, double t_s) {
     t.y_m = p[i].y();
     t.y_min_m = m.y_min_m;
     t.y_max_m = m.y_max_m;
+    t.mover = i;
     if (have_prev_) {
       // The direction that, from the previous reading and under the bounce rule, lands
       // closest to this one; its velocity after that interval is the current one.

@@ -33,6 +33,7 @@ class MoverForecast {
     double y_m = 0.0;
     double vy_mps = 0.0;
     double y_min_m = 0.0, y_max_m = 0.0;
+    size_t mover = 0;  // index in the layout's movers (two tracks share one before the direction is known)
   };
   const std::vector<Track>& tracks() const { return tracks_; }
   bool directionsKnown() const { return known_; }

@@ -177,6 +177,11 @@ std::map<std::string, Setter> setters() {
   s["oracle.switch_to_flown"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
     p.oracle.switch_to_flown = toBool(k, v);
   };
+  s["oracle.mover_memory_s"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
+    const double x = toDouble(k, v);
+    if (x < 0.0) bad(k, v, "must be >= 0");
+    p.oracle.mover_memory_s = x;
+  };
   s["oracle.movers_from_scan"] = [](WorkerParams& p, const std::string& k, const std::string& v) {
     p.oracle.movers_from_scan = toBool(k, v);
   };

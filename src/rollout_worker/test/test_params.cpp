@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -73,7 +74,12 @@ TEST(Params, test_oracle_fields_reach_the_experts_planner_from_yaml_and_flags) {
   const char* from_scan[] = {"--oracle.movers_from_scan=true"};
   EXPECT_TRUE(loadParams(1, from_scan).oracle.movers_from_scan);
   EXPECT_FALSE(p.oracle.movers_from_scan);
-  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 30u);
+  const char* memory[] = {"--oracle.mover_memory_s=0.5"};
+  EXPECT_EQ(loadParams(1, memory).oracle.mover_memory_s, 0.5);
+  EXPECT_TRUE(std::isinf(p.oracle.mover_memory_s));
+  const char* negative_memory[] = {"--oracle.mover_memory_s=-1"};
+  EXPECT_THROW(loadParams(1, negative_memory), std::invalid_argument);
+  EXPECT_EQ(rollout_worker::paramNames("oracle.").size(), 31u);
 }
 
 TEST(Params, test_unknown_name_is_refused_by_name) {

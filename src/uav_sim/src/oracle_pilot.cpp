@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -27,18 +28,18 @@ double yawOf(const VehicleState& s) {
 // vertical cylinder's surface has the same xy under any tilt of the beam).
 constexpr double kSightTolerance_m = 0.05;
 
-// Marks in seen the movers that a return of scan (taken at state s) lies on.
+// Sets last_seen_s to now_s for the movers that a return of scan (taken at state s) lies on.
 void markSighted(const LidarScan& scan, const VehicleState& s, const std::vector<Eigen::Vector2d>& centres,
-                 const std::vector<MovingObstacle>& movers, std::vector<char>& seen) {
+                 const std::vector<MovingObstacle>& movers, double now_s, std::vector<double>& last_seen_s) {
   const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
-  const size_t n = std::min({centres.size(), movers.size(), seen.size()});
+  const size_t n = std::min({centres.size(), movers.size(), last_seen_s.size()});
   for (size_t b = 0; b < scan.ranges_m.size(); ++b) {
     const double range = scan.ranges_m[b];
     if (!std::isfinite(range)) continue;
     const double a = scan.angle_min_rad + static_cast<double>(b) * scan.angle_increment_rad;
     const Eigen::Vector3d hit = s.position_m + range * (r * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0));
     for (size_t i = 0; i < n; ++i) {
-      if (!seen[i] && (hit.head<2>() - centres[i]).norm() <= movers[i].radius_m + kSightTolerance_m) seen[i] = 1;
+      if ((hit.head<2>() - centres[i]).norm() <= movers[i].radius_m + kSightTolerance_m) last_seen_s[i] = now_s;
     }
   }
 }
@@ -59,7 +60,7 @@ struct OraclePilot::Impl {
   oracle::PathField field;
   oracle::MoverForecast movers;
   std::vector<double> ys;  // forecast scratch
-  std::vector<char> seen;  // per mover: sighted this episode (params.movers_from_scan)
+  std::vector<double> last_seen_s;  // per mover: time of the last scan return on it (params.movers_from_scan)
   uint32_t episode_id = 0;
   bool begun = false;
   // The consistency terms' memory: the answer of the episode's last act() (prev), and for a
@@ -92,7 +93,7 @@ void OraclePilot::beginEpisode(const Simulator& sim) {
   fp.margin_m = m.params.path_margin_m;
   m.field.build(sim.layout(), c.world, sim.episode().goal_m.head<2>(), fp);
   m.movers.begin(sim.layout().movers, c.world.moving_obstacle_speed_mps);
-  m.seen.assign(sim.layout().movers.size(), 0);
+  m.last_seen_s.assign(sim.layout().movers.size(), -std::numeric_limits<double>::infinity());
   m.episode_id = sim.episode().episode_id;
   m.begun = true;
   m.prev = m.prev_before = oracle::Previous{};
@@ -107,7 +108,7 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
 
   const std::vector<Eigen::Vector2d> centres = sim.moverPositions_m();
   m.movers.observe(centres, sim.time_s());
-  if (m.params.movers_from_scan) markSighted(sim.scan(), s, centres, sim.layout().movers, m.seen);
+  if (m.params.movers_from_scan) markSighted(sim.scan(), s, centres, sim.layout().movers, sim.time_s(), m.last_seen_s);
   m.movers.forecast(m.model.dt_s, m.scorer.forecastSteps(), m.ys);
   oracle::Scene scene;
   scene.field = &m.field;
@@ -116,7 +117,10 @@ std::array<double, 4> OraclePilot::act(const Simulator& sim) {
   const size_t stride = static_cast<size_t>(m.scorer.forecastSteps()) + 1;
   for (size_t i = 0; i < m.movers.tracks().size(); ++i) {
     const auto& t = m.movers.tracks()[i];
-    if (m.params.movers_from_scan && !m.seen[t.mover]) continue;
+    const double last_seen_s = m.last_seen_s[t.mover];
+    if (m.params.movers_from_scan && !(std::isfinite(last_seen_s) && sim.time_s() - last_seen_s <= m.params.mover_memory_s)) {
+      continue;
+    }
     scene.lanes.push_back({t.x_m, t.radius_m + c.vehicle.collision_radius_m, m.ys.data() + i * stride});
   }
   if (sim.time_s() != m.prev_time_s) m.prev_before = m.prev;

@@ -265,6 +265,35 @@ TEST(OraclePilot, MoversFromScanPlansAroundSightedMoversOnly) {
   EXPECT_GT(truth_differs, 0) << "the ground-truth oracle should plan around the mover before it is in range";
 }
 
+// mover_memory_s = 0 keeps in the plans only the movers the current scan sees: behind the
+// static obstacles of the dynamic layouts some are hidden for a while, so the answers depart
+// from the remembering oracle's at some steps; on an episode's first step the two agree.
+TEST(OraclePilot, MoverMemoryZeroForgetsHiddenMovers) {
+  const SimConfig config;
+  OracleParams remember, forget;
+  remember.movers_from_scan = forget.movers_from_scan = true;
+  forget.mover_memory_s = 0.0;
+  OraclePilot a(config, kLimits, remember), b(config, kLimits, forget);
+  Simulator sim(config);
+  int differ = 0, steps = 0;
+  for (int layout = 6; layout < 12; ++layout) {
+    sim.reset(layout, 7000000 + layout);
+    a.beginEpisode(sim);
+    b.beginEpisode(sim);
+    for (int k = 0; k < 200; ++k) {
+      const auto u = a.act(sim), v = b.act(sim);
+      if (k == 0) {
+        EXPECT_EQ(u, v) << "layout " << layout;
+      }
+      differ += u != v ? 1 : 0;
+      ++steps;
+      sim.setSetpoint(Setpoint{u[0], u[1], u[2], u[3]});
+      if (sim.step().done()) break;
+    }
+  }
+  EXPECT_GT(differ, 0) << "over " << steps << " steps";
+}
+
 TEST(MoverForecast, MatchesTheSimulatorsMovers) {
   Simulator sim(SimConfig{});
   sim.reset(9, 5);

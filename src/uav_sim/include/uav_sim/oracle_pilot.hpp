@@ -10,6 +10,7 @@
 #include "uav_sim/simulator.hpp"
 
 #include <array>
+#include <limits>
 #include <memory>
 
 namespace uav_sim {
@@ -73,6 +74,9 @@ struct OracleParams {
   // true, each one only from the first scan with a return on it (what the policy's lidar can
   // have seen: in range and not hidden), and then for the rest of the episode, as if remembered.
   bool movers_from_scan = false;
+  // With movers_from_scan: how long (s) a mover stays in the plans after the last scan return
+  // on it (infinity: for the rest of the episode; 0: only while the current scan sees it).
+  double mover_memory_s = std::numeric_limits<double>::infinity();
   // Response-model fit: steps flown on a private simulator at construction.
   int fit_steps = 1600;
 };

@@ -30,8 +30,8 @@ from ppo_trainer.weights import load_policy
 
 BIN_RAD = 2.0 * np.pi / LIDAR_BINS
 ANGLES = -np.pi + np.arange(LIDAR_BINS) * BIN_RAD
+COS, SIN = np.cos(ANGLES), np.sin(ANGLES)
 STEP_S = 0.05
-LIMITS_XY = np.array([3.0, 1.0])
 
 
 def ranges(obs: np.ndarray) -> np.ndarray:
@@ -39,17 +39,17 @@ def ranges(obs: np.ndarray) -> np.ndarray:
     return 0.25 * 20.0 ** obs[:, :LIDAR_BINS].astype(np.float64)
 
 
-def scan_difference(obs: np.ndarray) -> np.ndarray:
+def scan_difference(obs: np.ndarray, limits_xy: np.ndarray) -> np.ndarray:
     x = obs[:, :LIDAR_BINS]
     r = ranges(obs)
     valid = (x > 1e-4) & (x < 1.0 - 1e-4)  # 0: too close, 1: no return
-    v = obs[:, LIDAR_BINS:LIDAR_BINS + 2].astype(np.float64) * LIMITS_XY
+    v = obs[:, LIDAR_BINS:LIDAR_BINS + 2].astype(np.float64) * limits_xy
     out = np.zeros((len(obs), LIDAR_BINS), np.float32)
     for t in range(1, len(obs)):
         d = STEP_S * 0.5 * (v[t] + v[t - 1])
         m = valid[t - 1]
-        px = r[t - 1, m] * np.cos(ANGLES[m]) - d[0]
-        py = r[t - 1, m] * np.sin(ANGLES[m]) - d[1]
+        px = r[t - 1, m] * COS[m] - d[0]
+        py = r[t - 1, m] * SIN[m] - d[1]
         b = np.floor((np.arctan2(py, px) + np.pi) / BIN_RAD).astype(int) % LIDAR_BINS
         previous = np.full(LIDAR_BINS, np.inf)
         np.minimum.at(previous, b, np.hypot(px, py))
@@ -108,8 +108,9 @@ def main() -> int:
     model, _ = load_policy(a.init)
     eps = episodes([read_demos(f) for f in a.demos], model.config.obs_version)
     if a.diff:
+        limits_xy = np.array(model.config.action_limits[:2])  # the velocity inputs' scale
         for e in eps:
-            e.obs = np.ascontiguousarray(np.concatenate([e.obs, scan_difference(e.obs)], 1))
+            e.obs = np.ascontiguousarray(np.concatenate([e.obs, scan_difference(e.obs, limits_xy)], 1))
         model = widened(model, LIDAR_BINS)
     assert eps[0].obs.shape[1] == model.config.obs_dim == OBS_DIM + (LIDAR_BINS if a.diff else 0)
     print(f"{len(eps)} episodes, {sum(len(e.obs) for e in eps)} steps, scan difference {a.diff}", file=sys.stderr)

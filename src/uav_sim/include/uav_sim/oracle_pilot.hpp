@@ -72,7 +72,7 @@ struct OracleParams {
   bool switch_to_flown = false;
   // The movers the plans avoid: false, every mover from the episode's start (ground truth);
   // true, each one only from the first scan with a return on it (what the policy's lidar can
-  // have seen: in range and not hidden), and then for the rest of the episode, as if remembered.
+  // have seen: in range and not hidden), and then for mover_memory_s after its last return.
   bool movers_from_scan = false;
   // With movers_from_scan: how long (s) a mover stays in the plans after the last scan return
   // on it (infinity: for the rest of the episode; 0: only while the current scan sees it).
